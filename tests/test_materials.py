@@ -7,9 +7,6 @@ simple-shear results), never taken from the code under test.
 from __future__ import annotations
 
 import math
-import subprocess
-import sys
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -231,36 +228,7 @@ def test_linear_elastic_additions():
 
 
 # -- the example third-party plug-in ---------------------------------------------------------
-PLUGIN = Path(__file__).parent / "plugins" / "mooney_rivlin"
-
-
-@pytest.fixture(scope="module")
-def mooney_rivlin(tmp_path_factory):
-    """Install tests/plugins/mooney_rivlin with pip into a private target dir on sys.path."""
-    target = tmp_path_factory.mktemp("site")
-    base = [sys.executable, "-m", "pip", "install", "--quiet", "--no-deps", "--target", str(target)]
-    import importlib.util
-
-    done = None
-    if importlib.util.find_spec("wheel") is not None:  # old setuptools needs it for bdist_wheel
-        done = subprocess.run(base + ["--no-build-isolation", "--no-index", str(PLUGIN)],
-                              capture_output=True, text=True)
-    if done is None or done.returncode != 0:  # build in isolation (local index or PyPI)
-        done = subprocess.run(base + [str(PLUGIN)], capture_output=True, text=True)
-    assert done.returncode == 0, done.stderr[-2000:]
-    import importlib
-
-    sys.path.insert(0, str(target))
-    importlib.invalidate_caches()
-    from crackkit.plugins import components
-
-    try:
-        yield components(refresh=True)
-    finally:
-        sys.path.remove(str(target))
-        sys.modules.pop("crackkit_mooney_rivlin", None)
-        importlib.invalidate_caches()
-        components(refresh=True)
+# the fixture ``mooney_rivlin`` (tests/conftest.py) puts tests/plugins/mooney_rivlin on sys.path
 
 
 def test_plugin_material_is_registered_and_correct(mooney_rivlin):

@@ -88,6 +88,29 @@ def test_area_matches_the_closed_form(b, alpha, c_rel, rho_rel, leading):
     assert _shoelace(pts) == pytest.approx(g.area(), rel=1e-5)
 
 
+@pytest.mark.parametrize("c", [0.0, 8.0])
+@pytest.mark.parametrize("rho", [5e-324, 1e-300, 1e-12])
+def test_a_fillet_too_small_for_an_arc_gives_the_sharp_tip(rho, c):
+    """Radii at the scale of rounding error (Hypothesis once drew 5e-324) are the sharp tip, not an error."""
+    sharp = NeedleGeometry(c=c, tip_radius=0.0)
+    g = NeedleGeometry(c=c, tip_radius=rho)
+    assert g.tip_radius == 0.0
+    assert [type(p) for p in g.pieces()] == [type(p) for p in sharp.pieces()]
+    assert g.area() == sharp.area()
+    assert np.array_equal(g.sample(8), sharp.sample(8))
+
+
+def test_degenerate_arcs_and_holes_are_refused_with_a_clear_error():
+    from crackkit.errors import GeometryError
+    from crackkit.geometry import Hole
+
+    with pytest.raises(GeometryError, match="radius .* below"):
+        Arc((100.0, 0.0), (100.0, 1e-300), (100.0, 0.0), "tiny")
+    with pytest.raises(GeometryError, match="radius .* below"):
+        Hole((50.0, 50.0), 1e-320)
+    assert Arc((1.0, 0.0), (0.0, 1.0), (0.0, 0.0)).radius == pytest.approx(1.0)
+
+
 def test_leading_right_is_the_mirror_image():
     L, R = NeedleGeometry(leading="left"), NeedleGeometry(leading="right")
     pl, pr = L.sample(100), R.sample(100)

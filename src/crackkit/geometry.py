@@ -18,6 +18,11 @@ import numpy as np
 from .errors import GeometryError
 
 
+#: Smallest arc radius relative to the magnitude of its coordinates; below it rounding
+#: decides the arc's shape (a constructor that rounds a corner treats such a radius as sharp).
+MIN_RELATIVE_RADIUS = 1e-9
+
+
 def _point(p) -> tuple[float, float]:
     x, y = (float(v) for v in p)
     return (x, y)
@@ -69,6 +74,11 @@ class Arc:
             object.__setattr__(self, k, _point(getattr(self, k)))
         r0 = math.dist(self.start, self.center)
         r1 = math.dist(self.end, self.center)
+        # coordinates carry a rounding error of ~eps |x|: a radius at that scale has no direction
+        scale = max(abs(v) for p in (self.start, self.end, self.center) for v in p)
+        if not max(r0, r1) > MIN_RELATIVE_RADIUS * scale:
+            raise GeometryError(f"arc {self.name!r}: radius {max(r0, r1):.3g} is below {MIN_RELATIVE_RADIUS:g} "
+                                f"of its coordinates ({scale:.3g}); use a corner instead")
         if abs(r0 - r1) > 1e-9 * max(r0, r1):
             raise GeometryError(f"arc {self.name!r}: start and end are not equidistant from the centre")
 
@@ -123,6 +133,10 @@ class Hole:
         object.__setattr__(self, "center", _point(self.center))
         if not self.radius > 0:
             raise GeometryError(f"hole {self.name!r}: radius must be > 0, got {self.radius}")
+        scale = max(abs(v) for v in self.center)
+        if not self.radius > MIN_RELATIVE_RADIUS * scale:
+            raise GeometryError(f"hole {self.name!r}: radius {self.radius:.3g} is below {MIN_RELATIVE_RADIUS:g} "
+                                f"of its centre's coordinates ({scale:.3g})")
 
     def distance(self, xy: np.ndarray) -> np.ndarray:
         return np.abs(np.linalg.norm(xy.T - np.array(self.center), axis=1) - self.radius)

@@ -35,10 +35,15 @@ from dataclasses import dataclass
 
 import numpy as np
 from crackkit.errors import ParameterError
-from crackkit.geometry import Arc, Domain, Line
+from crackkit.geometry import MIN_RELATIVE_RADIUS, Arc, Domain, Line
 from crackkit.validate import choice, number
 
-__all__ = ["NeedleGeometry", "GelBlock", "fillet", "bevel_length"]
+__all__ = ["NeedleGeometry", "GelBlock", "fillet", "bevel_length", "SHARP_BELOW"]
+
+#: Fillet radii below this fraction of the needle's size (and of its coordinates) give the sharp
+#: tip: the arc would be indistinguishable from rounding error (``crackkit.geometry.Arc`` refuses
+#: radii below ``MIN_RELATIVE_RADIUS`` of its coordinates) and could not be meshed.
+SHARP_BELOW = 1e3 * MIN_RELATIVE_RADIUS
 
 
 def bevel_length(b: float, tip_angle_deg: float) -> float:
@@ -89,7 +94,9 @@ class NeedleGeometry:
     tip_angle_deg : float
         Included angle ``alpha`` of the tip (both bevels), degrees, in (0, 180).
     tip_radius : float
-        Radius of the fillet that rounds the apex (0: sharp).
+        Radius of the fillet that rounds the apex (0: sharp). A radius below
+        ``SHARP_BELOW`` times the largest of ``b``, ``|axis_x|`` and ``|apex_y|``,
+        too small for an arc to be built and meshed, gives the sharp tip.
     c : float
         Offset of the leading segment ahead of the trailing one (>= 0).
     length : float
@@ -119,6 +126,8 @@ class NeedleGeometry:
         number("c", self.c, ge=0.0)
         number("length", self.length, gt=0.0)
         choice("leading", self.leading, ("left", "right"))
+        if self.tip_radius < SHARP_BELOW * max(self.b, abs(self.axis_x), abs(self.apex_y)):
+            object.__setattr__(self, "tip_radius", 0.0)      # no arc can be built: the sharp tip
         need = self.c + self.bevel_length
         if not self.length > need:
             raise ParameterError("length", self.length,
