@@ -15,6 +15,7 @@ from crackkit.cohesive.transfer import interpolate_displacement, transfer_histor
 from crackkit.criteria.merr import MaximumEnergyReleaseRate
 from crackkit.criteria.msed import MinimumStrainEnergyDensity
 from crackkit.criteria.mts import MaximumTangentialStress
+from crackkit.errors import ParameterError
 from crackkit.geometry import CrackPath, Domain
 from crackkit.growth import tip_states
 from crackkit.lefm import displacement_basis, solve_problem
@@ -22,6 +23,61 @@ from crackkit.mesh import build_mesh
 from crackkit.problems.cohesive_inclined import CohesiveInclined
 
 CRITERIA = {"mts": MaximumTangentialStress, "msed": MinimumStrainEnergyDensity, "merr": MaximumEnergyReleaseRate}
+
+
+# -- independent references: each criterion's closed form, written here (not crackkit's functions) --------
+def mts_closed_form(K_I: float, K_II: float) -> float:
+    """Erdogan & Sih (1963): ``tan(theta/2) = (1 - sqrt(1 + 8 (K_II/K_I)^2)) / (4 K_II/K_I)`` (deg)."""
+    m = K_II / K_I
+    return math.degrees(2.0 * math.atan((1.0 - math.sqrt(1.0 + 8.0 * m * m)) / (4.0 * m)))
+
+
+def _extremum_by_brute_force(f) -> float:
+    """The minimum of ``f`` over [-100, 0] deg (``K_II > 0`` kinks to negative angles): a 1e-3 deg grid,
+    refined by a bounded scalar minimisation (deg)."""
+    from scipy.optimize import minimize_scalar
+
+    step = math.radians(1e-3)
+    t = np.arange(-math.radians(100.0), 0.5 * step, step)
+    i = int(np.argmin(f(t)))
+    lo, hi = t[max(i - 2, 0)], t[min(i + 2, t.size - 1)]
+    return math.degrees(minimize_scalar(f, bounds=(lo, hi), method="bounded", options={"xatol": 1e-12}).x)
+
+
+def msed_by_brute_force(K_I: float, K_II: float, kappa: float) -> float:
+    """Sih (1974): the minimum of ``16 pi mu S = (1+c)(kappa-c) K_I^2 + 2 s (2c-(kappa-1)) K_I K_II
+    + [(kappa+1)(1-c) + (1+c)(3c-1)] K_II^2`` (c = cos theta, s = sin theta) (deg)."""
+    def S(t):
+        c, s = np.cos(t), np.sin(t)
+        return ((1 + c) * (kappa - c) * K_I**2 + 2 * s * (2 * c - (kappa - 1)) * K_I * K_II
+                + ((kappa + 1) * (1 - c) + (1 + c) * (3 * c - 1)) * K_II**2)
+    return _extremum_by_brute_force(S)
+
+
+def merr_by_brute_force(K_I: float, K_II: float) -> float:
+    """Hussain, Pu & Underwood (1974): the maximum of ``G(theta) ~ (4/(3+c^2))^2 ((1-t/pi)/(1+t/pi))^(t/pi)
+    [(1+3c^2) K_I^2 - 8 s c K_I K_II + (9-5c^2) K_II^2]`` (the cross term's sign for a counter-clockwise
+    angle) (deg)."""
+    def minus_G(t):
+        c, s = np.cos(t), np.sin(t)
+        return -((4 / (3 + c * c)) ** 2 * ((1 - t / np.pi) / (1 + t / np.pi)) ** (t / np.pi)
+                 * ((1 + 3 * c * c) * K_I**2 - 8 * s * c * K_I * K_II + (9 - 5 * c * c) * K_II**2))
+    return _extremum_by_brute_force(minus_G)
+
+
+def closed_form_kinks(K_I: float, K_II: float, nu: float, plane: str) -> dict:
+    """The three criteria's kink angles (deg) at ``K_I, K_II > 0``, independent of crackkit."""
+    kappa = 3.0 - 4.0 * nu if plane == "strain" else (3.0 - nu) / (1.0 + nu)
+    return {"mts": mts_closed_form(K_I, K_II), "msed": msed_by_brute_force(K_I, K_II, kappa),
+            "merr": merr_by_brute_force(K_I, K_II)}
+
+
+#: the criteria's angle at the recorded K against the closed forms above: measured <= 7.6e-7 deg (the
+#: resolution of the brute-force minimum of the flat S(theta))
+CLOSED_FORM_DEG = 1e-5
+#: the cohesive first kinks against the traction-free crack's (LEFM, same mesh controls): measured
+#: <= 0.031 deg (beta = 30) and <= 0.015 deg (beta = 45); MTS and MSED are 2.6 deg apart at beta = 30
+LEFM_DEG = 0.1
 
 
 @pytest.fixture(scope="module")
@@ -44,22 +100,23 @@ def grown():
     return p, run_cohesive(p, out=None, criterion="msed", criteria=("mts", "merr"))
 
 
-def test_first_kinks_match_lefm_within_3_degrees(grown, lefm_angles):
+def test_first_kinks_are_the_criteria_at_the_tip_k_and_match_lefm(grown, lefm_angles):
     p, res = grown
     assert res.insertions == 2 and len(res.kinks) == 2
     assert {k["end"] for k in res.kinks} == {0, -1}
-    assert p.cohesive_zone_length() < 0.06 * p.a                 # a small process zone
+    assert p.cohesive_zone_length() < 0.06 * p.a                 # a small process zone (measured 0.054 a)
     for k in res.kinks:
         ref = lefm_angles[k["end"]]
+        closed = closed_form_kinks(k["K_I"], k["K_II"], p.nu, p.plane)
         for name in ("msed", "mts", "merr"):
             got = k[f"theta_{name}_deg"]
             assert got < -30.0                                   # K_II > 0 kinks to negative angles
-            assert abs(got - ref[name]) < 3.0, (name, got, ref[name])
-            print(f"tip {k['end']:+d} {name}: cohesive {got:.2f} deg, LEFM {ref[name]:.2f} deg")
+            assert abs(got - closed[name]) < CLOSED_FORM_DEG, (name, got, closed[name])
+            assert abs(got - ref[name]) < LEFM_DEG, (name, got, ref[name])
         assert k["theta_deg"] == k["theta_msed_deg"]             # the driver
-        # mode mixity of the far-field K at the cohesive tip is the LEFM one
+        # mode mixity of the far-field K at the cohesive tip is the LEFM one (measured -0.019, -0.033 deg)
         mix = math.atan2(k["K_II"], k["K_I"])
-        assert mix == pytest.approx(math.atan2(ref["K"][1], ref["K"][0]), abs=math.radians(2.0))
+        assert mix == pytest.approx(math.atan2(ref["K"][1], ref["K"][0]), abs=math.radians(0.1))
     # the inserted segments follow the criterion's direction
     path = res.paths[0].points
     for end, (a, b) in ((-1, (path[-2], path[-1])), (0, (path[1], path[0]))):
@@ -72,12 +129,12 @@ def test_first_kinks_match_lefm_within_3_degrees(grown, lefm_angles):
 def test_energy_bookkeeping_through_insertions(grown):
     _, res = grown
     err = res.column("energy_error")[1:]
-    assert np.all(np.abs(err) < 0.01)
+    assert np.all(np.abs(err) < 1e-5)                             # measured 2.5e-6
     ev = [r["event"] for r in res.history]
     assert ev.count("insertion") == 2
     # remeshing at a fixed load changes the stored energy only slightly
     W = res.history[-1]["W_ext"]
-    assert abs(res.history[-1]["remesh_energy"]) < 0.01 * W
+    assert abs(res.history[-1]["remesh_energy"]) < 1e-4 * W        # measured 2.5e-5
     assert res.stop_reason == "maximum number of insertions reached (2)"
     s = res.summary()
     assert s["insertions"] == 2 and len(s["kinks"]) == 2 and s["criterion"] == "msed"
@@ -87,7 +144,8 @@ def test_merr_drives_and_fields_mode_reads_the_fe_stress(lefm_angles):
     p = CohesiveInclined(insertions=1)
     res = run_cohesive(p, out=None, criterion="merr")
     k = res.kinks[0]
-    assert abs(k["theta_deg"] - lefm_angles[k["end"]]["merr"]) < 3.0
+    assert abs(k["theta_deg"] - merr_by_brute_force(k["K_I"], k["K_II"])) < CLOSED_FORM_DEG   # measured 3e-9
+    assert abs(k["theta_deg"] - lefm_angles[k["end"]]["merr"]) < LEFM_DEG                    # measured 0.017
     # the field form of MTS samples the finite-element stress at r_c around the cohesive tip: it
     # kinks to the same side; the T-stress at r_c = 6 h_cohesive moves it by a few degrees
     res = run_cohesive(CohesiveInclined(insertions=1), out=None, criterion="mts", source="fields")
@@ -195,31 +253,37 @@ def test_criticality_and_leading_point():
     assert 0 < L - s[hi] <= p.h_cohesive and 0 < s[lo] <= p.h_cohesive
     # the tip node itself (zero opening forever) is never the leading point
     assert s.max() == pytest.approx(L) and s[hi] < L
-    with pytest.raises(Exception):
+    with pytest.raises(ParameterError, match="grow_ends"):
         CohesiveCrack(crs[0].path, grow_ends=(1,))
 
 
 def test_unstable_growth_backs_off_and_the_kinked_crack_turns_across_the_load():
-    """beta = 45: the first kinks agree with the closed-form K of the infinite plate (within 3 deg);
+    """beta = 45: the first kinks are the criteria's closed forms at the tip's K, agree with the LEFM kinks
+    of the traction-free crack, and with the closed-form K of the infinite plate up to the finite width;
     the growth is unstable under displacement control, so equilibrium after the insertion is found at a
     lower load (a snap-back, booked in U_jump); the next segments run across the load (mode I)."""
-    from crackkit.tip import TipState
-
     p = CohesiveInclined(beta_deg=45.0, insertions=3)
     res = run_cohesive(p, out=None, criterion="msed", criteria=("mts",), fields=False, plots=False)
     b = math.radians(45.0)
-    ref = TipState.from_k(math.cos(b) ** 2, math.sin(b) * math.cos(b), E=p.E, nu=p.nu, plane=p.plane)
+    plate = closed_form_kinks(math.cos(b) ** 2, math.sin(b) * math.cos(b), p.nu, p.plane)  # -53.13, -51.91
+    sol = solve_problem(CohesiveInclined(beta_deg=45.0))
+    lefm = {info.end: tip for info, tip in zip(sol.cmesh.tips, tip_states(sol, with_fields=False))}
     first = [k for k in res.kinks if k["step"] == res.kinks[0]["step"]]
     assert len(first) == 2
     for k in first:
-        assert abs(k["theta_mts_deg"] - math.degrees(MaximumTangentialStress().kink_angle(ref))) < 3.0
-        assert abs(k["theta_msed_deg"] - math.degrees(MinimumStrainEnergyDensity().kink_angle(ref))) < 3.0
+        closed = closed_form_kinks(k["K_I"], k["K_II"], p.nu, p.plane)
+        for name, C in (("mts", MaximumTangentialStress), ("msed", MinimumStrainEnergyDensity)):
+            got = k[f"theta_{name}_deg"]
+            assert abs(got - closed[name]) < CLOSED_FORM_DEG, (name, got, closed[name])
+            assert abs(got - math.degrees(C().kink_angle(lefm[k["end"]]))) < LEFM_DEG   # measured <= 0.015
+            # the infinite plate: measured +0.50 (MTS), +0.66 deg (MSED) from the finite width (2a/W = 0.2)
+            assert abs(got - plate[name]) < 1.5, (name, got, plate[name])
     assert res.insertions == 3
     assert any("unstable growth" in n for n in res.notes)
     lam = res.column("lam")
     assert np.any(np.diff(lam) < 0)                              # the load dropped after an insertion
     err = res.column("energy_error")[1:]
-    assert np.all(np.abs(err) < 0.01)
+    assert np.all(np.abs(err) < 3e-6)                            # measured 8.8e-7
     for k in res.kinks[2:]:                                      # after the kink: perpendicular to the load
         heading = math.radians(k["direction_deg"] + k["theta_deg"])
         assert abs(math.sin(heading)) < math.sin(math.radians(12.0)), k

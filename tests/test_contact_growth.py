@@ -97,7 +97,8 @@ def test_tilted_wedge_kinks_to_the_side_it_moves_to():
     thm = km["theta_deg"]
     assert km["fit_K_II"] > 0.0 and thm < 0.0         # measured -2.68 deg (fields -2.51)
     assert thm_f < 0.0
-    assert thm == pytest.approx(-th, abs=max(0.3 * abs(th), 1.0))   # mirror image (the mesh is not mirrored)
+    # mirror image (the mesh is not mirrored): measured |th + thm| = 0.25 deg (+2.93 against -2.68)
+    assert thm == pytest.approx(-th, abs=0.75)
 
 
 def test_registered_and_parameters():

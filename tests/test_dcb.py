@@ -14,7 +14,7 @@ import math
 import numpy as np
 import pytest
 
-from crackkit.errors import GeometryError, ParameterError
+from crackkit.errors import GeometryError, ParameterError, UnknownNameError
 from crackkit.geometry import CrackPath
 from crackkit.mesh import build_mesh
 from crackkit.problems.dcb import DCB
@@ -83,7 +83,7 @@ def test_initial_stiffness_matches_corrected_beam_theory(run):
     p, _, cols, _ = run
     k = cols["force"][1:4] / cols["displacement"][1:4]
     ref = 1.0 / p.compliance()
-    np.testing.assert_allclose(k, ref, rtol=0.05)
+    np.testing.assert_allclose(k, ref, rtol=0.01)   # measured -0.12, -0.24, -0.43 % (the zone starts to soften)
     print(f"initial stiffness {k[0]:.6g} vs corrected beam theory {ref:.6g} ({k[0] / ref - 1:+.2%})")
 
 
@@ -91,7 +91,9 @@ def test_peak_load_matches_lefm_with_the_corrected_crack_length(run):
     p, summary, cols, _ = run
     peak = cols["force"].max()
     ref = p.peak_force()
-    assert peak == pytest.approx(ref, rel=0.05)
+    # measured -4.1 %: a model difference (the cohesive zone against LEFM with a0 + chi h), not discretisation;
+    # the band only asks that the peak be below the LEFM one by a few per cent
+    assert -0.06 < peak / ref - 1.0 < -0.02
     assert summary["peak_force"] == pytest.approx(peak)
     print(f"peak {peak:.6g} vs LEFM with a0 + chi h: {ref:.6g} ({peak / ref - 1:+.2%})")
 
@@ -103,7 +105,7 @@ def test_propagation_follows_the_beam_theory_curve(run):
     post = d > 1.15 * d[k]
     assert post.sum() >= 5
     err = F[post] / p.propagation_force(d[post]) - 1.0
-    assert np.max(np.abs(err)) < 0.03
+    assert np.max(np.abs(err)) < 2e-3                    # measured 6.2e-4
     # the crack grew by several millimetres and the force fell
     assert cols["crack_length"][-1] > p.a0 + 3.0 and F[-1] < 0.9 * F[k]
     print(f"post-peak: {post.sum()} points, max |P / P_beam - 1| = {np.max(np.abs(err)):.3%}")
@@ -114,13 +116,13 @@ def test_energy_balance_at_every_converged_step(run):
     W = cols["W_ext"][1:]
     stored = cols["U_S"][1:] + cols["U_G"][1:] + cols["U_coh"][1:] + cols["U_visc"][1:]
     strict = np.abs(W - stored) / W                  # without any jump term
-    assert np.all(strict < 0.01)
-    assert np.all(np.abs(cols["energy_error"][1:]) < 0.01)
+    assert np.all(strict < 1e-3)                     # measured 3.9e-4
+    assert np.all(np.abs(cols["energy_error"][1:]) < 1e-3)
     assert cols["U_G"][-1] > 0.25 * W[-1]
     # Clapeyron: the stored energy is half the work of the end forces on the final displacements
     # (the interface counts as secant springs), exact at equilibrium, independent of the step rule
     half = 0.5 * cols["force"][1:] * cols["displacement"][1:]
-    np.testing.assert_allclose(cols["U_S"][1:] + cols["U_coh"][1:], half, rtol=1e-5)
+    np.testing.assert_allclose(cols["U_S"][1:] + cols["U_coh"][1:], half, rtol=1e-7)   # measured 5e-9
     print(f"energy balance: max |W_ext - (U_S + U_G + U_coh + U_visc)| / W_ext = {strict.max():.2e}")
 
 
@@ -130,7 +132,7 @@ def test_dissipation_of_the_broken_part_is_gc_times_its_area(run):
     sel = L > 1.0
     assert sel.sum() >= 3
     ratio = cols["broken_dissipation"][sel] / (p.Gc * p.b * L[sel])
-    np.testing.assert_allclose(ratio, 1.0, atol=0.02)
+    np.testing.assert_allclose(ratio, 1.0, atol=0.02)       # measured -1.15 .. -0.36 %
     # and the crack length is the pre-crack plus the broken length
     np.testing.assert_allclose(cols["crack_length"], p.a0 + L, rtol=0, atol=1e-9)
     print(f"broken dissipation / (G_c b L_broken): {ratio.min():.4f} .. {ratio.max():.4f}")
@@ -160,7 +162,7 @@ def test_through_crack_mesh_and_parameters():
         build_mesh(p.domain(), p.cracks(), h=1.0, h_tip=0.5)   # without allow_split it must refuse
     with pytest.raises(ParameterError):
         DCB(a0=39.0)
-    with pytest.raises(Exception):
+    with pytest.raises(UnknownNameError):
         DCB(law="no-such-law")
     assert 0.6 < p.chi() < 0.75 and p.compliance(p.a0) > p.compliance(p.a0 - 1.0)
     # the interior of the domain still refuses a crack leaving it
@@ -192,15 +194,13 @@ def test_api_run_hands_cohesive_problems_to_their_analysis(tmp_path):
     res = run("dcb", parameters={"opening": 0.5}, steps=2, out=tmp_path)
     assert isinstance(res, CohesiveResult) and res.stop_reason == "final load reached"
     F, d = res.column("force"), res.column("displacement")
-    assert F[-1] / d[-1] == pytest.approx(1.0 / DCB().compliance(), rel=0.02)
+    assert F[-1] / d[-1] == pytest.approx(1.0 / DCB().compliance(), rel=0.02)   # measured -0.87 %
     assert (tmp_path / "history.csv").exists() and (tmp_path / "summary.json").exists()
     with pytest.raises(TypeError, match="no_such_option"):
         run("sent", no_such_option=1)
 
 
 def test_unknown_law_lists_the_known_ones():
-    from crackkit.errors import UnknownNameError
-
     with pytest.raises(UnknownNameError, match="bilinear") as err:
         DCB(law="no-such-law")
     assert "no-such-law" in str(err.value)

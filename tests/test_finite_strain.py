@@ -76,15 +76,36 @@ def test_tiny_load_matches_linear_solution():
     assert small["tip_deflection"] == pytest.approx(lin["tip_deflection"], rel=1e-12)
 
 
+def elastica_tip(alpha: float) -> tuple[float, float]:
+    """Tip displacement ``(u_x, u_y) / L`` of the inextensible Euler-Bernoulli cantilever under a dead
+    transverse end load, ``alpha = P L^2 / (E' I)`` (Bisshopp & Drucker, Q. Appl. Math. 3 (1945) 272):
+    ``theta'' = -alpha cos(theta)`` on ``s in [0, 1]``, ``theta(0) = 0``, ``theta'(1) = 0``, by shooting."""
+    from scipy.integrate import solve_ivp
+    from scipy.optimize import brentq
+
+    def end(k0):
+        def rhs(s, y):
+            return [y[1], -alpha * math.cos(y[0]), math.cos(y[0]), math.sin(y[0])]
+        return solve_ivp(rhs, (0.0, 1.0), [0.0, k0, 0.0, 0.0], rtol=1e-12, atol=1e-12).y[:, -1]
+
+    _, _, x, y = end(brentq(lambda k0: end(k0)[1], 0.0, alpha))
+    return x - 1.0, y
+
+
 def test_large_deflection_is_stiffer_and_shortens_the_beam():
-    L, h, P = 10.0, 1.0, 0.15  # linear tip deflection ~ 0.4 L
+    L, h, P = 10.0, 1.0, 0.15  # linear tip deflection ~ 0.55 L
     lin = cantilever(L, h, E, NU, P, material=NeoHookean(E=E, nu=NU))
     big = cantilever(L, h, E, NU, P, material=NeoHookean(E=E, nu=NU), large_deformation=True)
     assert lin["tip_deflection"] > 0.35 * L
     assert 0.5 * lin["tip_deflection"] < big["tip_deflection"] < 0.95 * lin["tip_deflection"]
     ux, uy = big["tip_displacement"]
-    assert ux < -0.05 * L  # the tip moves inwards; inextensible-elastica scale: ux ~ -0.6 uy^2 / L
-    assert abs(ux) == pytest.approx(0.6 * uy**2 / L, rel=0.35)
+    assert ux < -0.05 * L  # the tip moves inwards
+    # against the elastica (alpha = 1.638: u = (-0.1226, 0.4361) L), plane strain E' = E / (1 - nu^2);
+    # measured u_y +0.73 % (mostly the shear compliance the elastica lacks: +0.40 % in the linear case),
+    # u_x +0.14 %
+    ex, ey = elastica_tip(P * L**2 / (E / (1 - NU**2) * h**3 / 12))
+    assert uy == pytest.approx(ey * L, rel=0.02)
+    assert ux == pytest.approx(ex * L, rel=5e-3)
 
 
 def _stored_energy_bonet_wood(mesh, u, mu, lam):

@@ -33,12 +33,19 @@ def timoshenko(nu: float) -> float:
 def test_mixed_cantilever_does_not_lock():
     nu = 0.4999
     ref = timoshenko(nu)
-    r = cantilever(L, H, E, nu, P, ny=8)  # 80 x 8 cells
-    assert r["formulation"] == "mixed"  # auto: nu > 0.45
+    # 20 x 2 cells, coarse enough for the P2 displacement formulation to lock: measured -2.84 % (u-p, of
+    # which ~1.6 % is the clamp) and -5.62 % (displacement only), so the pair fails without u-p
+    coarse = cantilever(L, H, E, nu, P, ny=2)
+    assert coarse["formulation"] == "mixed"  # auto: nu > 0.45
+    assert coarse["tip_deflection"] == pytest.approx(ref, rel=0.04)
+    locked = cantilever(L, H, E, nu, P, ny=2, formulation="displacement")
+    assert locked["formulation"] == "displacement"
+    assert locked["tip_deflection"] < 0.95 * ref
+    r = cantilever(L, H, E, nu, P, ny=8)  # 80 x 8 cells: measured -1.70 % (the clamp: about -1.6 %)
     assert r["tip_deflection"] == pytest.approx(ref, rel=0.02)
     fine = cantilever(L, H, E, nu, P, formulation="mixed", ny=16)
-    assert r["tip_deflection"] == pytest.approx(fine["tip_deflection"], rel=0.02)
-    assert fine["tip_deflection"] == pytest.approx(ref, rel=0.02)
+    assert r["tip_deflection"] == pytest.approx(fine["tip_deflection"], rel=3e-3)   # measured 9e-4
+    assert fine["tip_deflection"] == pytest.approx(ref, rel=0.02)                  # measured -1.61 %
     assert fine["dofs"] > r["dofs"]
 
 
@@ -83,7 +90,16 @@ def test_finite_strain_mixed_does_not_lock():
 def test_cook_membrane_linear_nearly_incompressible():
     r = cook_membrane(16, LinearElastic(E=240.565, nu=0.4999))
     assert r["formulation"] == "mixed"
-    assert r["tip_displacement"] == pytest.approx(8.00, rel=0.01)
+    assert r["tip_displacement"] == pytest.approx(8.00, rel=3e-3)   # measured -0.07 % (displacement only: -2.6 %)
+
+
+def test_cook_membrane_displacement_only_locks_and_u_p_does_not():
+    """8 x 8 cells against the reference 8.00: measured -1.4 % (u-p) and -7.8 % (P2 displacement only)."""
+    mixed = cook_membrane(8, LinearElastic(E=240.565, nu=0.4999))
+    locked = cook_membrane(8, LinearElastic(E=240.565, nu=0.4999), formulation="displacement")
+    assert mixed["formulation"] == "mixed" and locked["formulation"] == "displacement"
+    assert mixed["tip_displacement"] == pytest.approx(8.00, rel=0.04)
+    assert locked["tip_displacement"] < 0.95 * 8.00
 
 
 def test_cook_membrane_finite_strain():

@@ -43,7 +43,7 @@ def test_indentation_reaches_the_depth_with_the_energy_balance(runs):
         # once the notch flanks have engaged (measured <= 0.21 %); the first steps (contact pressure rising
         # from zero inside a step, W_ext still tiny) were measured at up to 1.6-2.4 % and falling
         assert np.all(err[t >= 0.25] < 0.01), (key, err.max())
-        assert np.all(err < 0.05), (key, err.max())
+        assert np.all(err < 0.04), (key, err.max())   # measured 1.6 % (c = 8 mm left, first step)
         last = res.steps[-1]
         assert last.W_ext > 0 and last.U_f > 0                  # friction dissipates while the tip slides in
         F = np.array([-r.pairs["gel-needle"]["fy"] for r in res.steps])
@@ -63,5 +63,5 @@ def test_bevelled_tip_is_pushed_away_from_its_bevel_and_the_mirror_reverses_it(r
     assert fr["fx"] < -2e-3 * abs(fr["fy"])
     # mirror image, re-meshed: the lateral force is ~1 % of the push, so mesh noise shows (measured 2 %;
     # 18 % on a finer mesh where it is 0.3 % of the push)
-    assert fr["fx"] == pytest.approx(-fl["fx"], rel=0.3)
+    assert fr["fx"] == pytest.approx(-fl["fx"], rel=0.3)   # measured -18.6 % (fx 0.93 / 0.76 % of the push)
     assert fr["fy"] == pytest.approx(fl["fy"], rel=0.05)

@@ -102,11 +102,13 @@ def test_three_hole_beam_kinks_towards_the_holes(which, request):
 
 
 def test_three_hole_beam_sifs_are_mesh_converged(beam_B):
+    """A convergence check, not a verification: the K of the default mesh against those of a tip mesh four
+    times finer (no published K for this beam is at hand; the values recorded from crackkit are gone)."""
     p, sol = beam_B
     k = sol.sifs[0]
-    # regression values from crackkit itself (h = 0.25, h_tip = 0.005), not published data
-    assert k.K_I == pytest.approx(0.3368, rel=0.01)
-    assert k.K_II == pytest.approx(0.0381, rel=0.03)
+    kf = solve_problem(ThreeHoleBeam(h_tip=p.h_tip / 4)).sifs[0]
+    assert k.K_I == pytest.approx(kf.K_I, rel=1e-3)      # measured -3.5e-4
+    assert k.K_II == pytest.approx(kf.K_II, rel=1e-3)    # measured -2.7e-4
 
 
 def test_three_hole_beam_mirror_flips_K_II(beam_B):
@@ -145,19 +147,17 @@ def test_scb_mode_I_against_isrm_fit(S_R, a_R):
     assert abs(Y_II) < 1e-3 * Y_I
 
 
-def test_scb_pure_mode_II_angle_is_about_50_deg():
-    """S/R = 0.43, a/R = 0.3: K_I changes sign near beta = 50 deg (Ayatollahi et al. 2006: about 50 deg)."""
-    Y47, _ = scb_Y(beta_deg=47.0)
-    Y53, Y53_II = scb_Y(beta_deg=53.0)
-    assert Y47 > 0 > Y53
-    assert abs(Y53_II) > 3 * abs(Y53)  # mode II dominates there
+def test_scb_mode_I_falls_with_the_angle_and_with_a_shorter_span():
+    """The published trends (Fayed, Eng. Solid Mech. 6 (2018) 175-186, abstract: "at the same crack length,
+    mode I SIF decreases with increasing crack angle or decreasing the span length"; Ayatollahi & Aliha 2007).
 
-
-def test_scb_mixed_mode_regression():
-    """Y_I, Y_II at beta = 30 deg (defaults) against crackkit's own converged values (h = 1.5, h_tip = 0.04)."""
-    Y_I, Y_II = scb_Y(beta_deg=30.0)
-    assert Y_I == pytest.approx(0.996, rel=0.01)
-    assert abs(Y_II) == pytest.approx(0.844, rel=0.01)
+    The former checks here are gone: the sign change of K_I between 47 and 53 deg was the angle the default
+    span S/R = 0.43 was chosen to give, and Y_I = 0.996, Y_II = 0.844 at 30 deg were recorded from crackkit.
+    """
+    Y30, _ = scb_Y(beta_deg=30.0)                   # measured 0.996
+    Y50, _ = scb_Y(beta_deg=50.0)                   # measured -0.010
+    Y50_long, _ = scb_Y(beta_deg=50.0, S=25.0)      # S/R = 0.5: measured 0.582
+    assert Y30 > Y50 and Y50_long > Y50
 
 
 def test_scb_is_held_and_mirror_flips_K_II():

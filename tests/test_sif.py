@@ -49,9 +49,9 @@ def test_inclined_crack_in_large_plate(beta):
     sol = solve_problem(CenterCrack(W=50 * a, H=50 * a, a=a, beta_deg=beta, h=3.0, h_tip=0.02))
     b = math.radians(beta)
     k0 = math.sqrt(math.pi * a)
-    for k in sol.sifs:
-        assert k.K_I == pytest.approx(k0 * math.cos(b) ** 2, abs=0.01 * k0)
-        assert k.K_II == pytest.approx(k0 * math.sin(b) * math.cos(b), abs=0.01 * k0)
+    for k in sol.sifs:  # measured +0.14 .. +0.20 % (K_I), +0.09 .. +0.15 % (K_II) over beta = 15 .. 75
+        assert k.K_I == pytest.approx(k0 * math.cos(b) ** 2, rel=5e-3)
+        assert k.K_II == pytest.approx(k0 * math.sin(b) * math.cos(b), rel=5e-3)
 
 
 def test_result_independent_of_domain_radius():

@@ -21,6 +21,7 @@ from crackkit.problems.center_crack import CenterCrack
 from crackkit.problems.cohesive_inclined import CohesiveInclined
 from crackkit.sif import default_radius
 from crackkit.tipfit import fit_williams, series_displacement
+from test_cohesive_growth import CLOSED_FORM_DEG, closed_form_kinks  # the criteria's closed forms
 
 CRITERIA = {"mts": MaximumTangentialStress, "msed": MinimumStrainEnergyDensity, "merr": MaximumEnergyReleaseRate}
 MU, NU = 1.0 / 2.6, 0.3
@@ -193,11 +194,14 @@ def test_cohesive_fit_gives_lefm_kinks(beta, insertions):
     for k in res.kinks:
         first.setdefault(k["end"], k)
     assert set(first) == {0, -1}
+    p = CohesiveInclined(beta_deg=beta)
     for end, k in first.items():
+        closed = closed_form_kinks(k["K_I"], k["K_II"], p.nu, p.plane)   # independent of crackkit
         for name in CRITERIA:
             got = k[f"theta_{name}_deg"]
-            print(f"beta {beta} tip {end:+d} {name}: fit {got:.3f} deg, LEFM {ref[end][name]:.3f} deg")
-            assert abs(got - ref[end][name]) < 3.0, (name, got, ref[end][name])
+            assert abs(got - closed[name]) < CLOSED_FORM_DEG, (name, got, closed[name])   # measured <= 7.6e-7
+            # measured <= 0.020 deg (both tips, beta = 30 and 45); MTS and MSED are 2.6 deg apart at beta = 30
+            assert abs(got - ref[end][name]) < 0.05, (name, got, ref[end][name])
 
 
 def test_cli_sif_method_fit_matches_tada():

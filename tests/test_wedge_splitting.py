@@ -5,12 +5,18 @@ References, each independent of the code under test:
 * energy: ``W_ext`` (work of the wedge, trapezoidal in time) against the sum of
   the strain and penalty energy, the recoverable and dissipated cohesive
   energy and the frictional dissipation;
-* statics of a rigid wedge: ``H = P / (2 tan(alpha + phi))``, ``tan(phi) = T / N``
-  (``= mu`` in full slip; ``mu = 0``: ``H = P / (2 tan(alpha))``), see
-  :class:`crackkit.problems.wedge_splitting.WedgeSplitting`;
 * mirror symmetry of the exactly symmetric mesh and loading;
 * Griffith: in steady propagation the dissipation grows by ``G_c`` per unit of new
   broken length.
+
+A consistency check, not a verification: the statics of a rigid wedge,
+``H = P / (2 tan(alpha + phi))``, ``tan(phi) = T / N`` (``= mu`` in full slip;
+``mu = 0``: ``H = P / (2 tan(alpha))``), see
+:class:`crackkit.problems.wedge_splitting.WedgeSplitting`. ``P``, ``H``, ``N`` and
+``T`` are all sums of the same contact tractions, so the relation holds by
+construction (to round-off) whatever the solution; it checks the bookkeeping of
+the force sums. The energy balance and the ``G_c`` slope above are the
+independent checks of the same runs.
 """
 from __future__ import annotations
 
@@ -59,15 +65,16 @@ def test_energy_balance_every_step(friction_run):
     assert "U_G" in last.row() and res.summary()["U_G"] == last.U_G
 
 
-def test_wedge_statics_with_friction(friction_run):
+def test_wedge_statics_with_friction_consistency(friction_run):
+    """Consistency of the force sums (holds by construction, see the module docstring)."""
     pb, m, res, rows = friction_run
     a = pb.alpha
     full_slip = 0
     for r in rows:
         f = r["forces"]
         ref = f["P"] / (2 * math.tan(a + math.atan(f["T_over_N"])))
-        assert f["H_left"] == pytest.approx(ref, rel=1e-6)   # measured 1e-13
-        assert f["H_right"] == pytest.approx(ref, rel=1e-6)
+        assert f["H_left"] == pytest.approx(ref, rel=1e-9)   # measured 1e-13 (round-off)
+        assert f["H_right"] == pytest.approx(ref, rel=1e-9)
         if f["slipping"] == f["active"]:
             full_slip += 1
             assert f["T_over_N"] == pytest.approx(pb.mu, rel=1e-6)
@@ -75,15 +82,18 @@ def test_wedge_statics_with_friction(friction_run):
     assert full_slip >= len(rows) - 2                   # only the first steps (no anchors yet, onset) stick
 
 
-def test_frictionless_wedge_statics():
+def test_frictionless_wedge_statics_consistency():
+    """Consistency of the force sums (by construction); the energy balance is the independent check."""
     pb, m, res, rows = run(mu=0.0, travel=0.04, steps=3)
     assert res.converged and len(rows) >= 3
     for r in rows:
         f = r["forces"]
         assert f["T"] == 0.0
-        assert f["H_left"] == pytest.approx(f["P"] / (2 * math.tan(pb.alpha)), rel=1e-6)
+        assert f["H_left"] == pytest.approx(f["P"] / (2 * math.tan(pb.alpha)), rel=1e-9)
         assert f["H_right"] == pytest.approx(f["H_left"], rel=1e-9)
     assert rows[-1]["rec"].U_G > 0                     # loaded into the softening of the cohesive zone
+    # the independent check of this run: energy balance, measured 0.69, 1.06, 2.2 % (three coarse steps)
+    assert max(r["rec"].energy_error for r in rows) < 0.05
 
 
 def test_symmetry_no_mode_two(friction_run):
@@ -152,9 +162,9 @@ def test_finite_strain_option():
     assert res.converged
     assert m.mb.bodies[0].interfaces[0].interface.frame == "current"
     assert max(s.energy_error for s in res.steps) < 0.01                        # measured 4.5e-3
-    for r in rows:
+    for r in rows:   # statics: a consistency check of the force sums (by construction)
         f = r["forces"]
-        assert f["H_left"] == pytest.approx(f["P"] / (2 * math.tan(pb.alpha + math.atan(f["T_over_N"]))), rel=1e-6)
+        assert f["H_left"] == pytest.approx(f["P"] / (2 * math.tan(pb.alpha + math.atan(f["T_over_N"]))), rel=1e-9)
     L, U = np.array([(r["Lb"], r["rec"].U_G) for r in rows if 0.15 <= r["Lb"] <= pb.ligament - 0.4]).T
     assert np.polyfit(L, U, 1)[0] == pytest.approx(pb.Gc, rel=0.02)            # measured -0.8 %
 
