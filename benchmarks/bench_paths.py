@@ -182,7 +182,8 @@ def run_one(case: Case, criterion: str, criteria: Sequence[str], runs: Path, qui
     t0 = time.perf_counter()
     try:
         res = run(problem, criterion=criterion, criteria=list(criteria), da=case.da_quick if quick else case.da,
-                  steps=case.steps, corrector=corrector, out=str(folder), fields=False, plots=False)
+                  steps=case.steps, corrector=corrector, out=str(folder), overwrite=True, fields=False,
+                  plots=False)
         paths = [np.asarray(c.points) for c in res.paths]
         history = list(res.history)
         stop = res.stop_reason

@@ -104,7 +104,7 @@ def test_linear_triangles_lock_and_p2_displacement_is_reported(capsys, tmp_path)
     p1 = run(capsys, tmp_path, f"nu={nu}", "formulation=displacement", "element=P1", extra=["--no-fields"])
     assert p1["formulation"] == "displacement" and p1["element"] == "P1"
     assert p1["tip_deflection"] < 0.2 * ref  # locked
-    p2 = run(capsys, tmp_path, f"nu={nu}", "formulation=displacement", extra=["--no-fields"])
+    p2 = run(capsys, tmp_path, f"nu={nu}", "formulation=displacement", extra=["--no-fields", "--overwrite"])
     assert p2["formulation"] == "displacement" and p2["dofs"] == p1["dofs"]
     assert p2["tip_deflection"] == pytest.approx(ref, rel=0.03)
     assert p2["files"] == ["summary.json"]

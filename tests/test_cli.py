@@ -57,7 +57,7 @@ def test_config_file_and_flags(tmp_path):
             "--no-fields")
     assert r.returncode == 0, r.stderr
     s = json.loads(r.stdout)
-    assert s["steps"] == 1 and s["parameters"]["a"] == 0.3  # the flag --steps 0 overrode the file's 1
+    assert s["steps"] == 0 and s["states"] == 1 and s["parameters"]["a"] == 0.3  # --steps 0 overrode the file's 1
 
 
 def test_invalid_config_fails_before_work(tmp_path):

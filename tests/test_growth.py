@@ -80,7 +80,7 @@ def test_sent_grows_straight(tmp_path):
         assert col in rows[0]
     assert len(rows) == 5
     s = json.loads((tmp_path / "summary.json").read_text())
-    assert s["steps"] == 5 and "maximum number of steps" in s["stop_reason"]
+    assert s["steps"] == 4 and s["states"] == 5 and "maximum number of steps" in s["stop_reason"]
     assert (tmp_path / "fields.vtu.series").exists() and (tmp_path / "path.png").exists()
     import meshio
 
@@ -128,7 +128,7 @@ def test_path_converges_as_da_halves():
     # compare over the common extent
     n = min(np.abs(coarse[:, 0]).max(), np.abs(fine[:, 0]).max())
     dev = _distance_between_paths(coarse[np.abs(coarse[:, 0]) <= n], fine)
-    assert dev < 0.01 * size
+    assert dev < 6e-4 * size                     # measured 1.9e-4 (1.1e-3 over a 5.7 diagonal)
 
 
 def test_force_displacement_record_is_consistent_with_J():

@@ -10,12 +10,8 @@ Plug-ins use :data:`hookimpl` to mark their registration hooks, e.g.::
 """
 from __future__ import annotations
 
-import pluggy
-
-__version__ = "0.1.0"
-
-hookimpl = pluggy.HookimplMarker("crackkit")
-
-from .plugins import components  # noqa: E402
+from ._version import __version__
+from .hookspecs import hookimpl
+from .plugins import components
 
 __all__ = ["hookimpl", "components", "__version__"]

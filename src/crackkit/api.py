@@ -11,6 +11,7 @@ from pathlib import Path
 from typing import Any, Sequence
 
 from .growth import GrowthOptions, GrowthResult, grow
+from .validate import boolean
 
 
 def make_problem(problem: str | Any, parameters: dict | None = None):
@@ -37,8 +38,8 @@ def run(problem: str | Any, *, criterion: str | None = None, criteria: Sequence[
         criterion_parameters: dict | None = None, da: float | None = None, da_relative: bool = False,
         adaptive: bool = False, corrector: bool = False, steps: int | None = None, max_length: float | None = None,
         solver: str = "auto", sif_method: str = "interaction", sif_radius: float | None = None,
-        out: str | Path | None = None, fields: bool = True, plots: bool = True, progress=None,
-        **options: Any) -> GrowthResult | Any:
+        out: str | Path | None = None, overwrite: bool = False, fields: bool = True, plots: bool = True,
+        progress=None, **options: Any) -> GrowthResult | Any:
     """Run ``problem``: grow its crack(s) (LEFM), or run the problem's own analysis.
 
     ``criterion`` defaults to the analysis's own (``mts`` for LEFM growth,
@@ -54,20 +55,31 @@ def run(problem: str | Any, *, criterion: str | None = None, criteria: Sequence[
     and return its result (``summary()``, ``history``, ``paths``).
 
     With ``out`` the run's files are written there (``history.csv``,
-    ``path.csv``, ``summary.json``, ``fields/``, PNG plots).
+    ``path.csv``, ``summary.json``, ``fields/``, PNG plots). ``out`` is
+    checked before any work starts (:func:`crackkit.runfiles.check_out`): it
+    must be a folder that can be created and written, and empty unless
+    ``overwrite=True``, which first removes the files crackkit writes there
+    (other files stay). A run that stops part-way (an error, Ctrl-C) keeps
+    its finished steps and writes ``summary.json`` with the ``stop_reason``
+    (``"interrupted"``, or the error on one line) and ``last_step``, and the
+    plots of what it has, then raises.
     """
     from .output import RunWriter
+    from .runfiles import check_out, summary_on_stop
 
     prob = make_problem(problem, parameters)
     kind = getattr(prob, "analysis", "lefm-growth")
     if kind != "lefm-growth":
+        if out is not None:
+            check_out(out, overwrite=boolean("overwrite", overwrite))
         from .analysis import get_analysis
 
         explicit = {"criteria": tuple(criteria) or None, "criterion_parameters": criterion_parameters, "da": da,
                     "solver": solver, "sif_radius": sif_radius, "fields": fields, "plots": plots,
                     "criterion": criterion, "steps": steps}
         kw = {k: v for k, v in {**explicit, **options}.items() if v is not None}
-        res = get_analysis(kind)(prob, out=out, progress=progress, **kw)
+        with summary_on_stop(out, prob):
+            res = get_analysis(kind)(prob, out=out, progress=progress, **kw)
         return res
     if options:
         raise TypeError(f"run() got unexpected options for a LEFM growth run: {sorted(options)}")
@@ -77,8 +89,11 @@ def run(problem: str | Any, *, criterion: str | None = None, criteria: Sequence[
                          steps=10 if steps is None else steps,
                          max_length=max_length, solver=solver, sif_method=sif_method, sif_radius=sif_radius,
                          fields=fields).checked()
-    writer = RunWriter(out, fields=fields, plots=plots) if out is not None else None
-    res = grow(prob, opts, writer=writer, progress=progress)
+    if out is not None:
+        check_out(out, overwrite=boolean("overwrite", overwrite))
+    with summary_on_stop(out, prob):
+        writer = RunWriter(out, fields=fields, plots=plots) if out is not None else None
+        res = grow(prob, opts, writer=writer, progress=progress)
     res.out = None if out is None else str(out)
     return res
 
@@ -90,7 +105,8 @@ def _run_one(kwargs: dict) -> dict:
 
 
 def compare(problem: str, criteria: Sequence[str], *, workers: int | None = None, out: str | Path | None = None,
-            scheduler: str = "process", address: str | None = None, **kwargs) -> list[dict]:
+            overwrite: bool = False, scheduler: str = "process", address: str | None = None,
+            progress=None, **kwargs) -> list[dict]:
     """Run ``problem`` once per criterion, in parallel processes (one gmsh per process).
 
     ``scheduler="dask"`` (with a scheduler ``address``, or a local cluster)
@@ -98,16 +114,31 @@ def compare(problem: str, criteria: Sequence[str], *, workers: int | None = None
 
     Returns one dict per criterion with its summary, paths and history; with
     ``out`` also writes ``compare.csv`` and ``compare_paths.png`` there and each
-    run's files in ``out/<criterion>/``.
+    run's files in ``out/<criterion>/``. ``out`` is checked first, as by
+    :func:`run` (``overwrite`` clears crackkit's files in it, the runs' folders included).
+    ``progress(done, total, message)``, if given, is called as each run finishes.
     """
-    from .parallel import map_jobs
+    from .parallel import iter_jobs
+    from .runfiles import check_out
 
+    if out is not None:
+        make_problem(problem, kwargs.get("parameters"))  # bad input fails before the folder is touched
+        check_out(out, overwrite=boolean("overwrite", overwrite))
     jobs = []
     for c in criteria:
-        kw = dict(kwargs, problem=problem, criterion=c, criteria=tuple(criteria))
+        kw = dict(kwargs, problem=problem, criterion=c, criteria=tuple(criteria), overwrite=overwrite)
         kw["out"] = None if out is None else str(Path(out) / c)
         jobs.append(kw)
-    results = map_jobs(_run_one, jobs, workers=workers, scheduler=scheduler, address=address)
+    found: dict[int, dict] = {}
+    if progress is not None:
+        progress(0, len(jobs), "started")
+    for i, res in iter_jobs(_run_one, jobs, workers=workers, scheduler=scheduler, address=address):
+        found[i] = res
+        if progress is not None:
+            s = res["summary"]
+            progress(len(found), len(jobs), f"{res['criterion']}: {s.get('steps', '?')} steps, "
+                     f"{str(s.get('stop_reason', ''))[:60]}")
+    results = [found[i] for i in range(len(jobs))]
     if out is not None:
         from .output_compare import write_comparison
 

@@ -1,7 +1,7 @@
 """The built-in plug-in: registers crackkit's own components through the public hooks."""
 from __future__ import annotations
 
-from . import hookimpl
+from .hookspecs import hookimpl
 
 
 @hookimpl

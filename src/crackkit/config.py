@@ -5,7 +5,7 @@ import sys
 from pathlib import Path
 from typing import Any
 
-from .errors import ParameterError
+from .errors import ParameterError, did_you_mean
 
 if sys.version_info >= (3, 11):
     import tomllib
@@ -26,6 +26,7 @@ CONFIG_KEYS = {
     "steps": "maximum number of growth steps",
     "max_length": "maximum crack length",
     "out": "output folder",
+    "overwrite": "true: reuse a non-empty out folder, removing the files crackkit wrote there first",
     "solver": "linear solver back-end (auto, superlu, pardiso)",
     "sif_method": "interaction or dcm",
     "sif_radius": "domain radius of the interaction integral",
@@ -62,7 +63,8 @@ def load_config(path: str | Path | None) -> dict[str, Any]:
         raise ParameterError("--config", str(path), f"valid TOML ({exc})") from None
     for key in data:
         if key not in CONFIG_KEYS:
-            raise ParameterError(key, data[key], "a config key, one of " + ", ".join(CONFIG_KEYS))
+            raise ParameterError(key, data[key], did_you_mean(key, CONFIG_KEYS) + "a config key, one of "
+                                 + ", ".join(CONFIG_KEYS))
     for table in ("parameters", "criterion_parameters"):
         if table in data and not isinstance(data[table], dict):
             raise ParameterError(table, data[table], "a TOML table")

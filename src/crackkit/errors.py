@@ -1,7 +1,7 @@
 """Exceptions raised by crackkit for bad input and failed computations."""
 from __future__ import annotations
 
-from typing import Any
+from typing import Any, Iterable
 
 
 class CrackkitError(Exception):
@@ -27,6 +27,41 @@ class ParameterError(CrackkitError, ValueError):
         self.allowed = allowed
         shown = value if isinstance(value, str) and value and " " not in value else repr(value)
         super().__init__(f"{key}={shown} is not allowed: {allowed}")
+
+
+class OutputFolderError(ParameterError):
+    """The output folder (``--out``, ``out=``) cannot be used; checked before any work starts.
+
+    Parameters
+    ----------
+    key : str
+        How the user gave the folder (``"--out"`` on the command line, ``"out"`` in Python).
+    value : Any
+        The folder as given.
+    reason : str
+        Why it cannot be used and what to do, e.g. ``"cannot create the folder (Permission denied)"``.
+    """
+
+    def __init__(self, key: str, value: Any, reason: str):
+        super().__init__(key, value, reason)
+        self.reason = reason
+        self.args = (f"{key} {str(value)!r}: {reason}",)
+
+
+def did_you_mean(name: Any, known: Iterable[str]) -> str:
+    """``"did you mean 'x'? "`` for the closest of ``known`` to ``name``, or ``""`` (a message prefix).
+
+    Parameters
+    ----------
+    name : Any
+        What the user typed.
+    known : iterable of str
+        The accepted names.
+    """
+    import difflib
+
+    close = difflib.get_close_matches(str(name), list(known), n=1, cutoff=0.6)
+    return f"did you mean {close[0]!r}? " if close else ""
 
 
 class UnknownNameError(CrackkitError, KeyError):
@@ -55,3 +90,23 @@ class SolverError(CrackkitError):
 
 class GeometryError(CrackkitError):
     """A geometry is invalid (a crack outside the domain, self-intersecting path)."""
+
+
+class CrackkitWarning(UserWarning):
+    """Base class of the warnings crackkit issues on purpose."""
+
+
+class SifDomainWarning(CrackkitWarning):
+    """A stress intensity factor comes from a domain that does not fit the body.
+
+    Issued by :func:`crackkit.lefm.solve_problem` for each tip whose SIF
+    domain (interaction-integral annulus, Williams-fit ring, correlation
+    radius) reaches the boundary, a hole, another crack or tip, or holds too
+    few elements (see :func:`crackkit.sif.domain_validity`); the result's
+    ``valid`` is then false and ``reason`` says why. Filter it with
+    ``warnings.filterwarnings("ignore", category=SifDomainWarning)``.
+    """
+
+
+class ReferenceRangeWarning(CrackkitWarning):
+    """A problem's handbook reference is used outside its stated range of validity."""

@@ -29,10 +29,11 @@ from typing import Callable
 import numpy as np
 
 from .criteria.base import critical_load_factor
-from .errors import CrackkitError, GeometryError, ParameterError
+from .errors import GeometryError, ParameterError
 from .fields import FESampler, nodal_stress
 from .geometry import CrackPath
 from .lefm import LinearSolution, solve_problem
+from .runfiles import stop_reason
 from .tip import TipState
 from .validate import boolean, integer, number
 
@@ -60,7 +61,7 @@ class GrowthOptions:
     elements_per_step: float = 6.0
 
     def checked(self) -> "GrowthOptions":
-        from .plugins import components
+        from .registry import installed_components as components
 
         comps = components()
         comps.criteria.get(self.criterion)
@@ -98,15 +99,24 @@ class GrowthResult:
     dofs: int = 0
     out: str | None = None
     last_solution: LinearSolution | None = None
+    #: the crack increment actually used (a length: the default, or ``da`` times the size if relative)
+    da: float | None = None
+
+    @property
+    def states(self) -> int:
+        """Solved configurations: the initial one and one after each growth step."""
+        return max((r["step"] for r in self.history), default=-1) + 1
 
     def summary(self) -> dict:
-        from . import __version__
+        """``summary.json``: ``steps`` counts growth steps (extensions), ``states`` the solved configurations."""
+        from ._version import __version__
 
         return {"problem": self.problem, "parameters": self.parameters, "criterion": self.options.criterion,
-                "criteria": list(self.options.criteria), "steps": max((r["step"] for r in self.history), default=-1) + 1
-                if self.history else 0, "stop_reason": self.stop_reason, "wall_time": self.wall_time,
+                "criteria": list(self.options.criteria), "steps": max(self.states - 1, 0), "states": self.states,
+                "stop_reason": self.stop_reason, "wall_time": self.wall_time,
                 "dofs": self.dofs, "crackkit_version": __version__,
-                "da": self.options.da, "corrector": self.options.corrector, "adaptive": self.options.adaptive,
+                "da": self.da if self.da is not None else self.options.da,
+                "corrector": self.options.corrector, "adaptive": self.options.adaptive,
                 "final_length": [c.length for c in self.paths]}
 
 
@@ -138,7 +148,7 @@ def grow(problem, options: GrowthOptions, *, writer=None, progress: Callable | N
     progress : callable, optional
         ``progress(step, total, message)``.
     """
-    from .plugins import components
+    from .registry import installed_components as components
 
     opts = options.checked()
     comps = components()
@@ -162,7 +172,7 @@ def grow(problem, options: GrowthOptions, *, writer=None, progress: Callable | N
     h_tip = min(base_controls.get("h_tip", da0), da0 / opts.elements_per_step)
     overrides = {"h_tip": h_tip}
     driver = crits[opts.criterion]
-    result = GrowthResult(problem.name, dict(problem.params), opts)
+    result = GrowthResult(problem.name, dict(problem.params), opts, da=float(da0))
     cracks = cracks0
     if not cracks:
         raise ParameterError("problem", problem.name, "a problem with at least one crack")
@@ -196,6 +206,8 @@ def grow(problem, options: GrowthOptions, *, writer=None, progress: Callable | N
                        "criterion": opts.criterion, "theta_deg": math.degrees(thetas[opts.criterion][i])}
                 for n in crits:
                     row[f"theta_{n}_deg"] = math.degrees(thetas[n][i])
+                k = sol.sifs[i]
+                row.update({"sif_valid": bool(getattr(k, "valid", True)), "sif_reason": getattr(k, "reason", "")})
                 row.update({"dofs": sol.dofs, **{f"t_{k}": v for k, v in sol.timings.items()}})
                 rows.append(row)
             if hasattr(problem, "load_measure"):
@@ -268,8 +280,8 @@ def grow(problem, options: GrowthOptions, *, writer=None, progress: Callable | N
             step += 1
     except _Stop as stop:
         result.stop_reason = stop.reason
-    except (CrackkitError, Exception) as exc:
-        result.stop_reason = f"failed at step {step}: {type(exc).__name__}: {exc}"
+    except BaseException as exc:  # an error or Ctrl-C: keep the steps done, say why and where in summary.json
+        result.stop_reason = stop_reason(exc, f"step {step}")
         result.wall_time = time.perf_counter() - t_start
         if writer is not None:
             writer.finish(result)

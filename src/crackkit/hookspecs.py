@@ -15,6 +15,9 @@ import pluggy
 
 hookspec = pluggy.HookspecMarker("crackkit")
 
+#: Marks a plug-in's hook implementations (also exported as :data:`crackkit.hookimpl`).
+hookimpl = pluggy.HookimplMarker("crackkit")
+
 
 @hookspec
 def crackkit_register_criteria(registry) -> None:

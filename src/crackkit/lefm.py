@@ -29,7 +29,7 @@ import skfem
 from .errors import GeometryError, ParameterError, SolverError  # noqa: F401 (GeometryError re-exported)
 from .mesh import CrackMesh, build_mesh
 from .problems.base import Displacement, PointForce, Traction
-from .sif import SIFResult, compute_sif
+from .sif import SIFResult, compute_sif, warn_invalid
 
 
 @dataclass
@@ -366,6 +366,10 @@ def solve_problem(problem, cracks=None, *, backend: str = "auto", sif_method: st
     4 for large deformation, with automatic cut-back). See the module
     docstring. The choice is in ``solution.formulation``,
     ``solution.large_deformation`` and ``solution.path``.
+
+    Each tip's SIF carries ``valid`` and ``reason``
+    (:func:`crackkit.sif.domain_validity`); for each tip whose domain does
+    not fit the body a :class:`crackkit.errors.SifDomainWarning` is issued.
     """
     timings = {}
     t0 = time.perf_counter()
@@ -397,6 +401,7 @@ def solve_problem(problem, cracks=None, *, backend: str = "auto", sif_method: st
                          large_deformation=False, solved_material=material, notes=list(choice["notes"]))
     sol.sifs = [compute_sif(basis, u, material, cmesh, tip, sif_method, sif_radius) for tip in cmesh.tips]
     timings["sif"] = time.perf_counter() - t3
+    warn_invalid(cmesh, sol.sifs)
     return sol
 
 
@@ -431,4 +436,5 @@ def _solve_continuum(problem, cmesh, basis, bcs, choice, order, timings, t1, sif
     sol.sifs = [compute_sif(basis, sol.u, lin, cmesh, tip, sif_method, sif_radius, pressure=pressure)
                 for tip in cmesh.tips]
     timings["sif"] = time.perf_counter() - t3
+    warn_invalid(cmesh, sol.sifs, stacklevel=3)
     return sol

@@ -78,15 +78,14 @@ class RunWriter:
             self._csv.close()
         if result.paths:
             write_path(self.out / "path.csv", result.paths)
-        summary = result.summary()
-        summary["out"] = str(self.out)
-        (self.out / "summary.json").write_text(json.dumps(_jsonable(summary), indent=2))
+        from .runfiles import write_summary
+
+        summary = write_summary(self.out, result.summary())
         if self.plots and result.history:
             try:
                 plot_run(self.out, result, self.last[0] if self.last else None)
             except Exception as exc:  # plots are a convenience; never lose the run for them
-                summary["plot_error"] = str(exc)
-                (self.out / "summary.json").write_text(json.dumps(_jsonable(summary), indent=2))
+                write_summary(self.out, {**summary, "plot_error": str(exc)})
 
 
 def _von_mises(s, material) -> np.ndarray:
@@ -119,22 +118,70 @@ def write_path(path: Path, cracks) -> None:
                 w.writerow([ci, k, repr(float(x)), repr(float(y)), int(k in ends)])
 
 
-def plot_path(file: Path, mesh, paths, title: str) -> None:
-    """``path.png``: the crack paths (red) over the mesh (grey), if one is given."""
+def path_title(problem: str, what: str, criterion: str | None = None) -> str:
+    """``"sent: crack path (mts)"``; without a criterion (a run that has none) no parentheses."""
+    return f"{problem}: {what}" + (f" ({criterion})" if criterion else "")
+
+
+def path_figsize(points: np.ndarray, base: float = 6.0) -> tuple[float, float]:
+    """A figure size that suits equal x/y scaling of ``points`` (shape ``(n, 2)``).
+
+    Wide or tall bodies get a wide or tall figure (up to 14 in) instead of a
+    thin strip inside a square; the short side is at least 2.5 in.
+    """
+    pts = np.asarray(points, float).reshape(-1, 2)
+    pts = pts[np.isfinite(pts).all(axis=1)]
+    if len(pts) < 2:
+        return base, base
+    w, h = np.ptp(pts[:, 0]), np.ptp(pts[:, 1])
+    if not (w > 0 and h > 0):
+        return base + 2.0, 3.0
+    r = h / w
+    if r < 1:
+        width = float(np.clip(base / np.sqrt(r), base, 14.0))
+        return width, float(np.clip(width * r + 1.0, 2.5, base))
+    height = float(np.clip(base / np.sqrt(1.0 / r), base, 14.0))
+    return float(np.clip(height / r + 1.0, 2.5, base)), height
+
+
+def setup_path_axes(ax) -> None:
+    """Axis labels ``x``, ``y`` (in the problem's length unit) and equal x/y scaling."""
+    ax.set_xlabel("x")
+    ax.set_ylabel("y")
+    ax.set_aspect("equal")
+
+
+def plot_path(file: Path, mesh, paths, title: str):
+    """``path.png``: the crack paths (red) over the mesh (grey), if one is given.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        The (closed) figure: labelled ``x``, ``y``, equal aspect.
+    """
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    fig, ax = plt.subplots(figsize=(6, 6))
+    pts = [np.asarray(c.points, float) for c in paths]
+    if mesh is not None:
+        pts.append(np.asarray(mesh.p, float).T)
+    fig, ax = plt.subplots(figsize=path_figsize(np.vstack(pts) if pts else np.zeros((0, 2))))
     if mesh is not None:
         ax.triplot(mesh.p[0], mesh.p[1], mesh.t.T, lw=0.2, color="0.7")
     for c in paths:
         ax.plot(c.points[:, 0], c.points[:, 1], "r.-", lw=1.5, ms=3)
-    ax.set_aspect("equal")
+    setup_path_axes(ax)
     ax.set_title(title)
     fig.savefig(file, dpi=150, bbox_inches="tight")
     plt.close(fig)
+    return fig
+
+
+#: per-tip markers and line styles of ``sif_angles.png``
+TIP_MARKERS = ("o", "x", "^", "+", "s", "v")
+TIP_LINESTYLES = ("-", "--", ":", "-.")
 
 
 def plot_run(out: Path, result, sol=None) -> None:
@@ -145,7 +192,7 @@ def plot_run(out: Path, result, sol=None) -> None:
     import matplotlib.pyplot as plt
 
     plot_path(out / "path.png", None if sol is None else sol.cmesh.mesh, result.paths,
-              f"{result.problem}: crack path ({result.options.criterion})")
+              path_title(result.problem, "crack path", result.options.criterion))
 
     h = result.history
     tips = sorted({r["tip"] for r in h})
@@ -153,10 +200,14 @@ def plot_run(out: Path, result, sol=None) -> None:
     for t in tips:
         rows = [r for r in h if r["tip"] == t]
         a = [r["crack_length"] for r in rows]
-        axs[0].plot(a, [r["K_I"] for r in rows], "o-", label=f"K_I tip {t}")
-        axs[0].plot(a, [r["K_II"] for r in rows], "s--", label=f"K_II tip {t}")
-        for n in result.options.criteria:
-            axs[1].plot(a, [r[f"theta_{n}_deg"] for r in rows], ".-", label=f"{n} tip {t}")
+        # one marker and line style per tip, open markers shrinking with the tip index: curves of
+        # tips that coincide (a symmetric crack) stay visible on top of one another
+        style = dict(marker=TIP_MARKERS[t % len(TIP_MARKERS)], ls=TIP_LINESTYLES[t % len(TIP_LINESTYLES)],
+                     ms=max(3.0, 8.0 - 2.0 * t), mfc="none")
+        axs[0].plot(a, [r["K_I"] for r in rows], color="C0", label=f"K_I tip {t}", **style)
+        axs[0].plot(a, [r["K_II"] for r in rows], color="C1", label=f"K_II tip {t}", **style)
+        for k, n in enumerate(result.options.criteria):
+            axs[1].plot(a, [r[f"theta_{n}_deg"] for r in rows], color=f"C{k}", label=f"{n} tip {t}", **style)
     axs[0].set_xlabel("crack length")
     axs[0].set_ylabel("K")
     axs[0].legend(fontsize=7)

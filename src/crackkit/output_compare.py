@@ -8,7 +8,8 @@ from pathlib import Path
 import numpy as np
 
 
-def write_comparison(out: Path, problem: str, results: list[dict]) -> None:
+def write_comparison(out: Path, problem: str, results: list[dict]):
+    """``compare.csv``, ``compare.json`` and ``compare_paths.png`` in ``out``; returns the (closed) figure."""
     out.mkdir(parents=True, exist_ok=True)
     with open(out / "compare.csv", "w", newline="") as f:
         w = csv.writer(f)
@@ -29,13 +30,17 @@ def write_comparison(out: Path, problem: str, results: list[dict]) -> None:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    fig, ax = plt.subplots(figsize=(6, 6))
+    from .output import path_figsize, setup_path_axes
+
+    pts = [np.asarray(p, float).reshape(-1, 2) for r in results for p in r["paths"]]
+    fig, ax = plt.subplots(figsize=path_figsize(np.vstack(pts) if pts else np.zeros((0, 2))))
     for r in results:
         for k, p in enumerate(r["paths"]):
             p = np.asarray(p)
             ax.plot(p[:, 0], p[:, 1], ".-", label=r["criterion"] if k == 0 else None)
-    ax.set_aspect("equal")
+    setup_path_axes(ax)
     ax.legend()
     ax.set_title(f"{problem}: paths by criterion")
     fig.savefig(out / "compare_paths.png", dpi=150, bbox_inches="tight")
     plt.close(fig)
+    return fig

@@ -41,7 +41,11 @@ def map_jobs(fn: Callable, jobs: Iterable, *, workers: int | None = None, schedu
         raise ParameterError("scheduler", scheduler, "process, dask or serial")
     n = min(len(jobs), workers or os.cpu_count() or 1)
     with ProcessPoolExecutor(max_workers=n, mp_context=mp.get_context("spawn")) as ex:
-        return list(ex.map(fn, jobs))
+        try:
+            return list(ex.map(fn, jobs))
+        except BaseException:  # Ctrl-C: do not start the jobs still queued
+            ex.shutdown(wait=True, cancel_futures=True)
+            raise
 
 
 def iter_jobs(fn: Callable, jobs: Iterable, *, workers: int | None = None, scheduler: str = "process",
@@ -78,5 +82,9 @@ def iter_jobs(fn: Callable, jobs: Iterable, *, workers: int | None = None, sched
     n = min(len(jobs), workers or os.cpu_count() or 1)
     with ProcessPoolExecutor(max_workers=n, mp_context=mp.get_context("spawn")) as ex:
         futures = {ex.submit(fn, j): i for i, j in enumerate(jobs)}
-        for fut in as_completed(futures):
-            yield futures[fut], fut.result()
+        try:
+            for fut in as_completed(futures):
+                yield futures[fut], fut.result()
+        except BaseException:  # Ctrl-C, or the caller closed the iterator: do not start the jobs still queued
+            ex.shutdown(wait=True, cancel_futures=True)
+            raise

@@ -19,7 +19,7 @@ from typing import Iterable
 import pluggy
 
 from . import hookspecs
-from .registry import Registry
+from .registry import Registry, provide_components
 
 ENTRY_POINT_GROUP = "crackkit"
 DISABLE_ENV = "CRACKKIT_DISABLE_PLUGIN_AUTOLOAD"
@@ -126,3 +126,6 @@ def components(refresh: bool = False) -> Components:
     if _cache is None or refresh:
         _cache = collect(make_plugin_manager())
     return _cache
+
+
+provide_components(components)

@@ -4,7 +4,7 @@ from __future__ import annotations
 import difflib
 import inspect
 from dataclasses import dataclass
-from typing import Any, Iterator
+from typing import Any, Callable, Iterator
 
 from .errors import ParameterError, RegistrationError, UnknownNameError
 
@@ -132,3 +132,35 @@ def parameter_names(cls: type) -> set[str] | None:
         if p.kind in (inspect.Parameter.POSITIONAL_OR_KEYWORD, inspect.Parameter.KEYWORD_ONLY):
             names.add(p.name)
     return names
+
+
+# -- this process's components, for the layers below the plug-in manager ---------------------------
+_provider: Callable[[], Any] | None = None
+
+
+def provide_components(provider: Callable[[], Any]) -> None:
+    """Install the function that returns this process's components.
+
+    :mod:`crackkit.plugins` installs :func:`crackkit.plugins.components` when it is
+    imported (importing any part of crackkit imports it, through the package root).
+    """
+    global _provider
+    _provider = provider
+
+
+def installed_components() -> Any:
+    """This process's components (:class:`crackkit.plugins.Components`).
+
+    Problems and models resolve a registered name (``material="neo-hookean"``)
+    through this function rather than importing :mod:`crackkit.plugins`, whose
+    built-in plug-in imports them: the plug-in layer sits above them and hands
+    itself down (dependency inversion), so no import runs upward.
+
+    Raises
+    ------
+    RegistrationError
+        If no plug-in manager was installed (never, once ``crackkit`` is imported).
+    """
+    if _provider is None:
+        raise RegistrationError("no plug-in manager is installed: import crackkit first")
+    return _provider()

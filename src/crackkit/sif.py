@@ -27,7 +27,7 @@ Two methods:
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 import skfem
@@ -46,28 +46,200 @@ class SIFResult:
     J: float
     method: str
     radius: float
+    valid: bool = True
+    reason: str = ""
 
     def as_dict(self) -> dict:
-        return {"K_I": self.K_I, "K_II": self.K_II, "J": self.J, "method": self.method, "radius": self.radius}
+        return {"K_I": self.K_I, "K_II": self.K_II, "J": self.J, "method": self.method, "radius": self.radius,
+                "valid": self.valid, "reason": self.reason}
+
+
+#: Fewest tip elements the SIF domain's radius must span. Measured on SENT (a/W = 0.99, 0.999, ligament
+#: 22-25 elements): from 4 elements on K is within 0.1% of its value at larger radii in the same mesh,
+#: at 2.2 elements 0.6% off, at 1 element 3.6% off.
+MIN_DOMAIN_ELEMENTS = 4.0
+
+#: Fewest tip elements between the tip and what is nearest (:func:`clearance`): the FE field there
+#: must be resolved, whatever the radius. Measured on SENT near the back face, K against Tada's
+#: formula (0.5%): ligament of 50 elements -0.6%, 25: -1.0%, 12.5: -2.0%, 10: -2.2%, 5: -4.5%,
+#: 2.5: -8 to -10%. With 8, the default radius (half the clearance) spans at least 4 elements.
+MIN_CLEARANCE_ELEMENTS = 2.0 * MIN_DOMAIN_ELEMENTS
+
+
+@dataclass(frozen=True)
+class Clearance:
+    """Room around a tip: what the SIF domain must not reach.
+
+    Attributes
+    ----------
+    distance : float
+        Distance from the tip to the nearest outer-boundary piece, hole, other
+        tip or segment of another crack.
+    name : str
+        What is nearest, for messages: ``"the boundary 'right'"``,
+        ``"the hole 'hole2'"``, ``"tip 1"``, ``"crack 1"``.
+    ligament : float
+        Distance straight ahead of the tip (along its direction) to the first
+        of these (``inf`` if the ray meets none).
+    """
+
+    distance: float
+    name: str
+    ligament: float
+
+
+def _segment_distance(points: np.ndarray, x: np.ndarray) -> float:
+    """Distance of point ``x`` (2,) to the polyline ``points`` (n, 2)."""
+    a, b = points[:-1], points[1:]
+    d = b - a
+    t = np.clip(np.einsum("sj,sj->s", x - a, d) / np.einsum("sj,sj->s", d, d), 0.0, 1.0)
+    return float(np.linalg.norm(a + t[:, None] * d - x, axis=1).min())
+
+
+def _ray_to_polyline(points: np.ndarray, x: np.ndarray, e: np.ndarray) -> float:
+    """Distance along the ray ``x + s e`` (s > 0) to its first crossing of the polyline ``points``."""
+    a, b = points[:-1], points[1:]
+    d = b - a
+    den = e[0] * d[:, 1] - e[1] * d[:, 0]
+    rel = a - x
+    with np.errstate(divide="ignore", invalid="ignore"):
+        s = (rel[:, 0] * d[:, 1] - rel[:, 1] * d[:, 0]) / den
+        t = (rel[:, 0] * e[1] - rel[:, 1] * e[0]) / den
+    tol = 1e-12 * max(1.0, float(np.abs(points).max()))
+    hit = (np.abs(den) > 0) & (s > tol) & (t >= -1e-12) & (t <= 1 + 1e-12)
+    return float(s[hit].min()) if np.any(hit) else math.inf
+
+
+def _ray_to_circle(center, radius: float, x: np.ndarray, e: np.ndarray) -> float:
+    rel = x - np.asarray(center, float)
+    bq = float(rel @ e)
+    disc = bq * bq - (float(rel @ rel) - radius * radius)
+    if disc < 0:
+        return math.inf
+    roots = [s for s in (-bq - math.sqrt(disc), -bq + math.sqrt(disc)) if s > 0]
+    return min(roots) if roots else math.inf
+
+
+def clearance(cmesh: CrackMesh, crack: int, end: int) -> Clearance:
+    """The room around the tip at end ``end`` of crack ``crack`` (see :class:`Clearance`).
+
+    One rule for every tip domain: the interaction integral's and the
+    Williams fit's default radius (:func:`default_radius`), the validity
+    check (:func:`domain_validity`) and the cohesive fit's annulus
+    (:func:`crackkit.cohesive.insertion.fit_radii`) use it.
+    """
+    pos, direction = cmesh.cracks[crack].tip(end)
+    pos = np.asarray(pos, float)
+    e = np.array([math.cos(direction), math.sin(direction)])
+    xy = pos.reshape(2, 1)
+    best = (math.inf, "")
+    lig = math.inf
+    dom = cmesh.domain
+    for piece in dom.boundary:
+        d = float(piece.distance(xy)[0])
+        if d < best[0]:
+            best = (d, f"the boundary {piece.name!r}")
+        lig = min(lig, _ray_to_polyline(piece.sample(2 if type(piece).__name__ == "Line" else 128), pos, e))
+    for hole in dom.holes:
+        d = float(hole.distance(xy)[0])
+        if d < best[0]:
+            best = (d, f"the hole {hole.name!r}")
+        lig = min(lig, _ray_to_circle(hole.center, hole.radius, pos, e))
+    for k, t in enumerate(cmesh.tips):
+        if not (t.crack == crack and t.end == end):
+            d = float(np.linalg.norm(t.position - pos))
+            if d < best[0]:
+                best = (d, f"tip {k}")
+    for ci, c in enumerate(cmesh.cracks):
+        if ci != crack:
+            pts = np.asarray(c.points, float)
+            d = _segment_distance(pts, pos)
+            if d < best[0]:
+                best = (d, f"crack {ci}")
+            lig = min(lig, _ray_to_polyline(pts, pos, e))
+    return Clearance(best[0], best[1], lig)
+
+
+def tip_element_size(cmesh: CrackMesh, tip: TipInfo) -> float:
+    """Mean edge length of the elements at the tip node (the mesh's actual size there)."""
+    mesh = cmesh.mesh
+    node = int(tip.node) if 0 <= int(tip.node) < mesh.p.shape[1] else \
+        int(np.argmin(np.linalg.norm(mesh.p - np.asarray(tip.position)[:, None], axis=0)))
+    els = np.nonzero((mesh.t == node).any(axis=0))[0]
+    if len(els) == 0:
+        return float(cmesh.h_tip)
+    pts = mesh.p[:, mesh.t[:, els]]  # (2, 3, ne)
+    edges = [np.linalg.norm(pts[:, i] - pts[:, (i + 1) % 3], axis=0) for i in range(3)]
+    return float(np.mean(edges))
 
 
 def default_radius(cmesh: CrackMesh, tip: TipInfo) -> float:
-    """Domain radius: inside the body, clear of other boundaries and tips, several elements wide."""
-    pos = tip.position
+    """Domain radius: inside the body, clear of other boundaries and tips, several elements wide.
+
+    The smallest of half the :func:`clearance`, the straight part of the
+    crack behind the tip (at least 12 ``h_tip``) and the crack length (0.45
+    of it for an interior crack). :func:`domain_validity` flags a radius that
+    spans too few elements.
+    """
     crack = cmesh.cracks[tip.crack]
-    d_other = float(cmesh.domain.distance_to_boundary(pos[None])[0])
-    for other in cmesh.tips:
-        if other is not tip:
-            d_other = min(d_other, float(np.linalg.norm(other.position - pos)))
-    for ci, c in enumerate(cmesh.cracks):
-        if ci != tip.crack:
-            seg = np.linalg.norm(c.points - pos, axis=1).min()
-            d_other = min(d_other, float(seg))
+    d_other = clearance(cmesh, tip.crack, tip.end).distance
     # straight part of the crack behind the tip
     pts = crack.points if tip.end == -1 else crack.points[::-1]
     last = float(np.linalg.norm(pts[-1] - pts[-2]))
     target = max(12.0 * cmesh.h_tip, min(last, 0.5 * crack.length))
     return float(min(0.5 * d_other, target, 0.45 * crack.length if crack.interior else crack.length))
+
+
+def domain_validity(cmesh: CrackMesh, tip: TipInfo, radius: float) -> tuple[bool, str]:
+    """Whether a SIF domain of outer radius ``radius`` at ``tip`` fits the body.
+
+    The disc of radius ``radius`` about the tip must not reach the outer
+    boundary, a hole, another tip or another crack (:func:`clearance`), the
+    ligament ahead of the tip must be longer than the radius, the tip's own
+    crack must not come back into the disc once it has left it, the radius
+    must span at least :data:`MIN_DOMAIN_ELEMENTS` tip elements
+    (:func:`tip_element_size`), and the clearance at least
+    :data:`MIN_CLEARANCE_ELEMENTS` of them (so that a domain of enough
+    elements fits in half of it, as :func:`default_radius` takes it).
+
+    Returns
+    -------
+    valid : bool
+    reason : str
+        Why not, in a few words (empty when valid).
+    """
+    r = float(radius)
+    cl = clearance(cmesh, tip.crack, tip.end)
+    h = tip_element_size(cmesh, tip)
+    tol = 1e-9 * max(r, 1e-300)
+    if cl.ligament < r - tol:
+        return False, (f"the ligament ahead of the tip ({cl.ligament:.3g}) is shorter than the SIF domain "
+                       f"radius {r:.3g}")
+    if cl.distance < r - tol:
+        return False, f"the SIF domain (radius {r:.3g}) reaches {cl.name} (distance {cl.distance:.3g})"
+    crack = cmesh.cracks[tip.crack]
+    pts = np.asarray(crack.points if tip.end == -1 else crack.points[::-1], float)[::-1]  # from the tip
+    dist = np.linalg.norm(pts - pts[0], axis=1)
+    out = np.nonzero(dist >= r)[0]
+    if len(out) and len(pts) - out[0] >= 2:
+        d_back = _segment_distance(pts[out[0]:], pts[0])
+        if d_back < r - tol:
+            return False, (f"the SIF domain (radius {r:.3g}) reaches the faces of its own crack again "
+                           f"(distance {d_back:.3g})")
+    n_r, n_d = r / h, cl.distance / h
+    if cl.ligament <= 1.5 * cl.distance:
+        room = f"the ligament to {cl.name} is only {cl.ligament:.3g} long"
+    else:
+        room = f"{cl.name} is {cl.distance:.3g} away"
+    if n_r < MIN_DOMAIN_ELEMENTS * (1 - 1e-9):
+        if n_d < MIN_CLEARANCE_ELEMENTS:
+            return False, (f"the SIF domain (radius {r:.3g}) spans {n_r:.2g} tip elements (< {MIN_DOMAIN_ELEMENTS:g}) "
+                           f"and cannot be wider: {room} ({n_d:.2g} elements, < {MIN_CLEARANCE_ELEMENTS:g})")
+        return False, f"the SIF domain (radius {r:.3g}) spans {n_r:.2g} tip elements (< {MIN_DOMAIN_ELEMENTS:g})"
+    if n_d < MIN_CLEARANCE_ELEMENTS:
+        return False, (f"the SIF domain (radius {r:.3g}) fits, but {room}: {n_d:.2g} tip elements "
+                       f"(< {MIN_CLEARANCE_ELEMENTS:g}) do not resolve the field there")
+    return True, ""
 
 
 def interaction_integral(basis: skfem.Basis, u: np.ndarray, material, cmesh: CrackMesh, tip: TipInfo,
@@ -236,10 +408,34 @@ def compute_sif(basis, u, material, cmesh, tip, method: str = "interaction", rad
 
     ``pressure`` (vertex values of a mixed u-p solution) is used by the
     interaction integral's stress; the displacement correlation needs only
-    the displacement.
+    the displacement. The result's ``valid`` and ``reason`` come from
+    :func:`domain_validity` at the radius used.
     """
     if method not in METHODS:
         raise ParameterError("sif_method", method, "one of " + ", ".join(METHODS))
     if pressure is not None and method == "interaction":
-        return METHODS[method](basis, u, material, cmesh, tip, radius=radius, pressure=pressure)
-    return METHODS[method](basis, u, material, cmesh, tip, radius=radius)
+        res = METHODS[method](basis, u, material, cmesh, tip, radius=radius, pressure=pressure)
+    else:
+        res = METHODS[method](basis, u, material, cmesh, tip, radius=radius)
+    valid, reason = domain_validity(cmesh, tip, res.radius)
+    return replace(res, valid=valid, reason=reason)
+
+
+def warn_invalid(cmesh: CrackMesh, sifs: list, stacklevel: int = 2) -> None:
+    """Issue a :class:`crackkit.errors.SifDomainWarning` for each tip whose SIF is not ``valid``.
+
+    Parameters
+    ----------
+    cmesh : CrackMesh
+    sifs : list of SIFResult
+        One per tip of ``cmesh.tips``, in order.
+    stacklevel : int
+        Passed to :func:`warnings.warn`.
+    """
+    import warnings
+
+    from .errors import SifDomainWarning
+
+    for i, s in enumerate(sifs):
+        if not getattr(s, "valid", True):
+            warnings.warn(f"tip {i}: {s.reason}: K not reliable", SifDomainWarning, stacklevel=stacklevel + 1)

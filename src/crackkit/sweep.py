@@ -69,6 +69,8 @@ class SweepResult:
     records: list = field(default_factory=list)
     out: str | None = None
     wall_time: float = 0.0
+    #: ``"done"``, or why the sweep stopped early (``"interrupted"`` for Ctrl-C)
+    stop_reason: str = "done"
 
     @property
     def failed(self) -> list:
@@ -118,8 +120,8 @@ def _run_job(kwargs: dict) -> dict:
 
 
 def sweep(problem: str, vary: dict[str, Sequence[Any]], *, criteria: Sequence[str] = (),
-          parameters: dict | None = None, out: str | Path | None = None, workers: int | None = None,
-          scheduler: str = "process", address: str | None = None,
+          parameters: dict | None = None, out: str | Path | None = None, overwrite: bool = False,
+          workers: int | None = None, scheduler: str = "process", address: str | None = None,
           progress: Callable[[int, int, str], None] | None = None, **run_options: Any) -> SweepResult:
     """Run ``problem`` at every point of the grid ``vary`` x ``criteria``.
 
@@ -134,7 +136,12 @@ def sweep(problem: str, vary: dict[str, Sequence[Any]], *, criteria: Sequence[st
     parameters : dict, optional
         Fixed problem parameters for every job (``vary`` wins).
     out : str or Path, optional
-        Folder of the sweep's files and of each job's run files.
+        Folder of the sweep's files and of each job's run files; checked
+        before any work starts (:func:`crackkit.runfiles.check_out`): it must
+        be writable, and empty unless ``overwrite``.
+    overwrite : bool
+        Accept a non-empty ``out`` and first remove the files crackkit wrote
+        there (the sweep's and its jobs' folders; other files stay).
     workers, scheduler, address
         See :func:`crackkit.parallel.iter_jobs`.
     progress : callable, optional
@@ -145,8 +152,13 @@ def sweep(problem: str, vary: dict[str, Sequence[Any]], *, criteria: Sequence[st
     Returns
     -------
     SweepResult
+        Interrupted (Ctrl-C), the sweep writes its files with the jobs done
+        so far (the unfinished ones ``not run``, ``stop_reason`` ``"interrupted"`` in
+        ``sweep.json``) and re-raises.
     """
     from .api import make_problem
+    from .runfiles import check_out, stop_reason
+    from .validate import boolean
     from .parallel import iter_jobs
     from .plugins import components
 
@@ -157,12 +169,12 @@ def sweep(problem: str, vary: dict[str, Sequence[Any]], *, criteria: Sequence[st
         components().criteria.get(c)
     for j in jobs:  # validate every grid point before any work starts
         make_problem(problem, {**base, **j.values})
-    out_dir = None if out is None else Path(out)
+    out_dir = None if out is None else check_out(out, overwrite=boolean("overwrite", overwrite))
     if out_dir is not None:
         out_dir.mkdir(parents=True, exist_ok=True)
     kwargs = []
     for j in jobs:
-        kw = dict(run_options, problem=problem, parameters={**base, **j.values})
+        kw = dict(run_options, problem=problem, parameters={**base, **j.values}, overwrite=overwrite)
         if j.criterion is not None:
             kw["criterion"] = j.criterion
             kw["criteria"] = tuple(criteria)
@@ -172,14 +184,23 @@ def sweep(problem: str, vary: dict[str, Sequence[Any]], *, criteria: Sequence[st
     result = SweepResult(problem, jobs, [None] * len(jobs), None if out_dir is None else str(out_dir))
     writer = _IncrementalCSV(out_dir / "sweep.csv") if out_dir is not None else None
     done = 0
-    for i, rec in iter_jobs(_run_job, kwargs, workers=workers, scheduler=scheduler, address=address):
-        result.records[i] = rec
-        done += 1
-        if writer is not None:
-            writer.add(_row(jobs[i], rec))
-        if progress is not None:
-            status = rec["status"] if rec["status"] == "done" else f"FAILED ({rec['error'][:80]})"
-            progress(done, len(jobs), f"{jobs[i].label}: {status} ({rec['wall_time']:.1f} s)")
+    running = iter_jobs(_run_job, kwargs, workers=workers, scheduler=scheduler, address=address)
+    try:
+        for i, rec in running:
+            result.records[i] = rec
+            done += 1
+            if writer is not None:
+                writer.add(_row(jobs[i], rec))
+            if progress is not None:
+                status = rec["status"] if rec["status"] == "done" else f"FAILED ({rec['error'][:80]})"
+                progress(done, len(jobs), f"{jobs[i].label}: {status} ({rec['wall_time']:.1f} s)")
+    except BaseException as exc:  # Ctrl-C (or a scheduler failure): write what is done, then stop
+        running.close()  # cancels the jobs not started
+        result.stop_reason = stop_reason(exc, f"job {done + 1} of {len(jobs)}")
+        result.wall_time = time.perf_counter() - t0
+        if out_dir is not None:
+            write_sweep(out_dir, result)
+        raise
     result.wall_time = time.perf_counter() - t0
     if out_dir is not None:
         write_sweep(out_dir, result)
@@ -252,7 +273,7 @@ def write_sweep(out: Path, result: SweepResult) -> None:
         w = csv.DictWriter(f, fieldnames=cols)
         w.writeheader()
         w.writerows(rows)
-    payload = {"problem": result.problem, "wall_time": result.wall_time,
+    payload = {"problem": result.problem, "wall_time": result.wall_time, "stop_reason": result.stop_reason,
                "jobs": [{"job": j.name, "values": j.values, "criterion": j.criterion, **(r or {"status": "not run"})}
                         for j, r in zip(result.jobs, result.records)]}
     (out / "sweep.json").write_text(json.dumps(_jsonable(payload), indent=1))
@@ -272,12 +293,15 @@ def _plots(out: Path, result: SweepResult) -> None:
     done = [(j, r) for j, r in zip(result.jobs, result.records) if r and r["status"] == "done"]
     if not done:
         return
-    fig, ax = plt.subplots(figsize=(6.5, 6))
+    from .output import path_figsize, setup_path_axes
+
+    pts = [np.asarray(p, float).reshape(-1, 2) for _, r in done for p in r["paths"]]
+    fig, ax = plt.subplots(figsize=path_figsize(np.vstack(pts) if pts else np.zeros((0, 2)), base=6.5))
     for j, r in done:
         for k, p in enumerate(r["paths"]):
             p = np.asarray(p)
             ax.plot(p[:, 0], p[:, 1], ".-", ms=2, lw=1, label=j.label if k == 0 else None)
-    ax.set_aspect("equal")
+    setup_path_axes(ax)
     ax.legend(fontsize=7)
     ax.set_title(f"{result.problem}: crack paths")
     fig.savefig(out / "sweep_paths.png", dpi=150, bbox_inches="tight")

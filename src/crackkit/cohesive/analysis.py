@@ -38,7 +38,7 @@ from typing import Any, Callable
 import numpy as np
 
 from ..analysis import register_analysis
-from ..errors import CrackkitError, GeometryError
+from ..errors import GeometryError
 from ..mesh import build_mesh
 from ..validate import boolean, choice, integer, number
 from .insertion import kink, leading_criticality, make_criteria, tip_state
@@ -90,7 +90,7 @@ class CohesiveOptions:
         return cls(**kw).checked()
 
     def checked(self) -> "CohesiveOptions":
-        from ..plugins import components
+        from ..registry import installed_components as components
 
         comps = components()
         comps.criteria.get(self.criterion)
@@ -153,7 +153,7 @@ class CohesiveResult:
         return np.array([r.get(key, np.nan) for r in self.history], dtype=float)
 
     def summary(self) -> dict:
-        from .. import __version__
+        from .._version import __version__
 
         F = self.column("force") if self.history else np.zeros(0)
         d = self.column("displacement") if self.history else np.zeros(0)
@@ -173,7 +173,7 @@ class CohesiveResult:
             "final_crack_length": last.get("crack_length"), "final_cz_length": last.get("cz_length"),
             "max_energy_error": float(np.nanmax(np.abs(err[1:]))) if err.size > 1 else 0.0,
             "U_G": last.get("U_G"), "W_ext": last.get("W_ext"),
-            "da": self.options.da, "reference": self.reference, "notes": self.notes, "kinks": self.kinks,
+            "da": self.options.da if self.grows else None, "reference": self.reference, "notes": self.notes, "kinks": self.kinks,
             "final_length": [c.length for c in self.paths],
         }
 
@@ -320,21 +320,18 @@ class _Writer:
             json.dumps({"file-series-version": "1.0", "files": self._series}, indent=1))
 
     def finish(self, result: CohesiveResult) -> None:
-        from ..output import _jsonable
+        from ..runfiles import write_summary
 
         if self._csv is not None:
             self._csv.close()
         if result.paths:
             self.path(result.paths)
-        summary = result.summary()
-        summary["out"] = str(self.out)
-        (self.out / "summary.json").write_text(json.dumps(_jsonable(summary), indent=2))
+        summary = write_summary(self.out, result.summary())
         if self.plots and result.history:
             try:
                 plot_cohesive(self.out, result)
             except Exception as exc:  # plots are a convenience: never lose the run for them
-                summary["plot_error"] = str(exc)
-                (self.out / "summary.json").write_text(json.dumps(_jsonable(summary), indent=2))
+                write_summary(self.out, {**summary, "plot_error": str(exc)})
 
 
 def plot_cohesive(out: Path, result: CohesiveResult) -> None:
@@ -373,10 +370,10 @@ def plot_cohesive(out: Path, result: CohesiveResult) -> None:
     plt.close(fig)
 
     if result.model is not None:
-        from ..output import plot_path
+        from ..output import path_title, plot_path
 
         plot_path(out / "path.png", result.model.cmesh.mesh, result.paths,
-                  f"{result.problem}: cohesive path ({result.options.criterion})")
+                  path_title(result.problem, "cohesive path", result.options.criterion if result.grows else None))
 
 
 # ---------------------------------------------------------------------------------
@@ -747,8 +744,12 @@ def run_cohesive(problem: Any, *, out: str | Path | None = None, progress: Calla
         result.stop_reason = "final load reached"
     except _Stop as stop_:
         result.stop_reason = stop_.reason
-    except (CrackkitError, Exception) as exc:
-        result.stop_reason = f"failed at step {counters['step']}: {type(exc).__name__}: {exc}"
+    except BaseException as exc:  # an error or Ctrl-C: keep the steps done, say why and where in summary.json
+        from ..runfiles import stop_reason
+
+        result.stop_reason = stop_reason(exc, f"step {counters['step']}")
+        result.insertions, result.increments = counters["insertions"], counters["increments"]
+        result.cutbacks = counters["cutbacks"]
         result.wall_time = time.perf_counter() - t_start
         if writer is not None:
             writer.finish(result)

@@ -146,8 +146,8 @@ def fit_radii(model: Any, index: int, end: int, radii: tuple[float, float] | Non
 
     Default: ``r_in = max(2 l_c, 3 h_tip)`` with ``l_c`` the
     :func:`cohesive_length` (the faces' loaded part) and ``r_out = 4 r_in``,
-    capped at half the distance to the boundary and to other tips (then
-    ``r_in <= r_out / 2``). Measured on ``cohesive-inclined`` (first kink,
+    capped at half the :func:`crackkit.sif.clearance` (the distance to the
+    boundary, holes, other tips and other cracks; then ``r_in <= r_out / 2``). Measured on ``cohesive-inclined`` (first kink,
     ``l_c = a_cz = 0.002``, orders -3..7): ``(2, 8) l_c`` gives the LEFM kinks
     within 0.03 deg, ``(1, 4) l_c`` within 0.5 deg, ``(0.5, 2) l_c`` (inside
     the process zone) only within 4.8 deg; wider annuli, up to
@@ -157,13 +157,11 @@ def fit_radii(model: Any, index: int, end: int, radii: tuple[float, float] | Non
         r_in, r_out = (float(r) for r in radii)
         return r_in, r_out
     cmesh = model.cmesh
-    pos, _ = cmesh.cracks[index].tip(end)
     r_in = max(2.0 * cohesive_length(model, index, end), 3.0 * float(cmesh.h_tip))
     r_out = 4.0 * r_in
-    d = float(cmesh.domain.distance_to_boundary(np.asarray(pos, float)[None])[0])
-    for t in cmesh.tips:
-        if not (t.crack == index and t.end == end):
-            d = min(d, float(np.linalg.norm(t.position - pos)))
+    from ..sif import clearance
+
+    d = clearance(cmesh, index, end).distance  # the SIF domains' rule: boundary, holes, other tips and cracks
     r_out = min(r_out, 0.5 * d)
     return min(r_in, 0.5 * r_out), r_out
 
@@ -238,7 +236,7 @@ def make_criteria(names: Any, parameters: dict | None = None, *, r_c: float | No
     those accepting ``source`` default to ``source`` and those accepting
     ``r_c`` to the given ``r_c`` (when not set in ``parameters``).
     """
-    from ..plugins import components
+    from ..registry import installed_components as components
     from ..registry import parameter_names
 
     comps = components()

@@ -287,7 +287,7 @@ class CohesiveInterface:
         if self.order != inferred:
             raise ParameterError("order", order, f"{inferred} for segments of {nne} nodes")
         if isinstance(law, str):
-            from ..plugins import components
+            from ..registry import installed_components as components
 
             law = components().cohesive_laws.create(law)
         check_law(law)

@@ -78,8 +78,10 @@ class ContactWriter:
         self._csv = None
         self._writer = None
         self._series: list[dict] = []
+        self.result: ContactResult | None = None
 
     def step(self, result: ContactResult, rec: StepRecord) -> None:
+        self.result = result  # what there is, should the run stop part-way
         row = rec.row()
         if self._writer is None:
             self._csv = open(self.out / "history.csv", "w", newline="")
@@ -141,9 +143,9 @@ class ContactWriter:
     def finish(self, summary: dict) -> None:
         if self._csv is not None:
             self._csv.close()
-        from ..cli import dump_json
+        from ..runfiles import write_summary
 
-        (self.out / "summary.json").write_text(dump_json(summary))
+        write_summary(self.out, summary)
 
 
 def run_contact(problem: Any, *, out: Any = None, progress: Any = None, steps: int | None = None,
@@ -167,9 +169,20 @@ def run_contact(problem: Any, *, out: Any = None, progress: Any = None, steps: i
     setup = problem.contact_setup()
     model = ContactModel(setup.bodies, setup.pairs, setup.rigid)
     writer = ContactWriter(out, fields) if out is not None else None
-    res = solve(model, t_end=setup.t_end, steps=int(steps or setup.steps), backend=solver or "auto",
-                on_step=writer.step if writer else None, progress=progress,
-                seat_substeps=getattr(setup, "seat_substeps", 0))
+    try:
+        res = solve(model, t_end=setup.t_end, steps=int(steps or setup.steps), backend=solver or "auto",
+                    on_step=writer.step if writer else None, progress=progress,
+                    seat_substeps=getattr(setup, "seat_substeps", 0))
+    except BaseException as exc:  # an error or Ctrl-C: keep the steps done, say why and where in summary.json
+        if writer is not None:
+            from ..runfiles import stop_reason
+
+            done = writer.result.steps if writer.result is not None else []
+            part = writer.result.summary() if done else {"steps": 0}
+            writer.finish({**part, "stop_reason": stop_reason(exc, f"step {done[-1].step + 1 if done else 1}"),
+                           "problem": getattr(problem, "name", ""),
+                           "parameters": dict(getattr(problem, "params", {}))})
+        raise
     if hasattr(problem, "contact_summary") and res.steps:
         res.extra.update(problem.contact_summary(res))
     res.extra["problem"] = getattr(problem, "name", "")

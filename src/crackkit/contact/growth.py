@@ -106,7 +106,6 @@ step``, and per insertion, ``event = insertion``), ``summary.json``,
 from __future__ import annotations
 
 import csv
-import json
 import math
 import time
 from dataclasses import dataclass, field
@@ -116,7 +115,7 @@ from typing import Any, Callable, Sequence
 import numpy as np
 
 from ..analysis import register_analysis
-from ..errors import CrackkitError, GeometryError, ParameterError, SolverError
+from ..errors import GeometryError, ParameterError
 from ..validate import boolean, integer, number
 from .solver import ContactModel, newton
 
@@ -456,7 +455,7 @@ class ContactGrowthResult:
         return np.array([r.get(key, np.nan) for r in self.history if event is None or r["event"] == event], float)
 
     def summary(self) -> dict:
-        from .. import __version__
+        from .._version import __version__
 
         err = self.column("energy_error")
         last = self.history[-1] if self.history else {}
@@ -483,7 +482,7 @@ class _Stop(Exception):
 
 
 def _options(criterion, criteria, criterion_parameters, da, insertions, options) -> dict:
-    from ..plugins import components
+    from ..registry import installed_components as components
 
     if isinstance(criteria, str):
         criteria = tuple(c for c in criteria.split(",") if c)
@@ -817,8 +816,13 @@ def grow_contact(problem: Any, *, out: str | Path | None = None, progress: Calla
         result.stop_reason = "end of schedule"
     except _Stop as stop:
         result.stop_reason = stop.reason
-    except (CrackkitError, SolverError, Exception) as exc:
-        result.stop_reason = f"failed at row {counters['row']}: {type(exc).__name__}: {exc}"
+    except BaseException as exc:  # an error or Ctrl-C: keep the rows done, say why and where in summary.json
+        from ..runfiles import stop_reason
+
+        result.stop_reason = stop_reason(exc, f"row {counters['row']}")
+        result.insertions, result.steps, result.cutbacks = (counters["insertions"], counters["steps"],
+                                                            counters["cutbacks"])
+        result.wall_time = time.perf_counter() - t_start
         result.paths = [c.path for c in cracks]
         if writer is not None:
             writer.finish(result, stepper.model, plots)
@@ -858,14 +862,14 @@ class _Writer:
         self._f.flush()
 
     def finish(self, result: ContactGrowthResult, model: ContactModel | None, plots: bool) -> None:
-        from ..output import _jsonable, plot_path, write_path
+        from ..output import path_title, plot_path, write_path
+        from ..runfiles import write_summary
 
         if self._f is not None:
             self._f.close()
         if result.paths:
             write_path(self.out / "path.csv", result.paths)
-        summary = result.summary()
-        (self.out / "summary.json").write_text(json.dumps(_jsonable(summary), indent=2))
+        summary = write_summary(self.out, result.summary())
         if not plots or not result.history:
             return
         try:
@@ -878,7 +882,8 @@ class _Writer:
             if model is not None:
                 body = next((b for b in model.mb.bodies if b.interfaces), None)
                 mesh = None if body is None else body.skmesh
-            plot_path(self.out / "path.png", mesh, result.paths, f"{result.problem}: path ({result.criterion})")
+            plot_path(self.out / "path.png", mesh, result.paths,
+                      path_title(result.problem, "path", getattr(result, "criterion", None)))
             F = result.column("force")
             if np.isfinite(F).any():
                 d = result.column("displacement")
@@ -894,8 +899,7 @@ class _Writer:
                 fig.savefig(self.out / "force_penetration.png", dpi=150)
                 plt.close(fig)
         except Exception as exc:  # plots are a convenience: never lose the run for them
-            summary["plot_error"] = str(exc)
-            (self.out / "summary.json").write_text(json.dumps(_jsonable(summary), indent=2))
+            write_summary(self.out, {**summary, "plot_error": str(exc)})
 
 
 @register_analysis("contact-growth")

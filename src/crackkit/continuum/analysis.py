@@ -49,7 +49,7 @@ class StaticResult:
 
     def summary(self) -> dict:
         """JSON-able summary (also written to ``summary.json``)."""
-        from .. import __version__
+        from .._version import __version__
 
         return {"problem": self.problem, "analysis": "static", "parameters": dict(self.parameters),
                 **self.info, "crackkit_version": __version__}

@@ -35,7 +35,7 @@ def _make_material(material: Any, E: float, nu: float) -> Any:
 
         return NeoHookeanIncompressible(E=E, nu=nu)
     if isinstance(material, str):
-        from ..plugins import components
+        from ..registry import installed_components as components
 
         return components().materials.create(material, E=E, nu=nu)
     return material

@@ -81,7 +81,7 @@ def resolve_material(material: Any, large_deformation: bool) -> tuple[Any, str]:
         materials are refused.
     """
     if isinstance(material, str):
-        from ..plugins import components
+        from ..registry import installed_components as components
 
         material = components().materials.create(material)
     check_material(material)

@@ -4,6 +4,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..validate import choice, number, poisson
+from .moduli import elastic_moduli
 
 
 class LinearElastic:
@@ -79,8 +80,6 @@ class LinearElastic:
     @classmethod
     def from_moduli(cls, mu: float, K: float, plane: str = "strain") -> "LinearElastic":
         """Build from the shear modulus ``mu`` and the 3D bulk modulus ``K``."""
-        from .base import elastic_moduli
-
         E, nu, _, _ = elastic_moduli(mu=mu, K=K)
         return cls(E=E, nu=nu, plane=plane)
 

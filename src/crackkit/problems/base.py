@@ -30,7 +30,7 @@ import math
 from dataclasses import dataclass, field
 from typing import Any, Callable, Sequence
 
-from ..errors import ParameterError
+from ..errors import ParameterError, did_you_mean
 from ..geometry import CrackPath, Domain
 from ..validate import boolean, choice, integer, number
 
@@ -169,8 +169,8 @@ class Problem:
         selects = "material" in allowed
         if unknown and not selects:
             key = next(iter(unknown))
-            raise ParameterError(key, unknown[key],
-                                 f"problem {self.name!r} has the parameters {', '.join(sorted(allowed))}")
+            raise ParameterError(key, unknown[key], f"{did_you_mean(key, allowed)}problem {self.name!r} has "
+                                 f"the parameters {', '.join(sorted(allowed))}")
         for key, spec in allowed.items():
             raw = params.get(key, spec.default)
             self.params[key] = spec.coerce(key, raw) if (raw is not None or not spec.optional) else None
@@ -196,7 +196,7 @@ class Problem:
         problem's ``E``, ``nu`` are left out unless they were set explicitly; the
         problem's ``E``, ``nu`` then report the material's small-strain values.
         """
-        from ..plugins import components
+        from ..registry import installed_components as components
 
         reg = components().materials
         mname = self.params["material"]
@@ -215,8 +215,8 @@ class Problem:
                 mat_keys = sorted(k for k in sig if k not in own)
                 also = (f"; material {mname!r} also takes {', '.join(mat_keys)}" if mat_keys
                         else f"; material {mname!r} takes no further parameters")
-                raise ParameterError(key, value, f"problem {self.name!r} has the parameters "
-                                     f"{', '.join(sorted(self.parameters))}{also}")
+                raise ParameterError(key, value, f"{did_you_mean(key, [*self.parameters, *sig])}problem "
+                                     f"{self.name!r} has the parameters {', '.join(sorted(self.parameters))}{also}")
         for k in ("mu", "K"):  # shear and bulk moduli are positive (checked before a missing partner)
             if k in extra and sig is not None and k in sig:
                 number(k, extra[k], gt=0.0)

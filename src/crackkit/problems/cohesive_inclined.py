@@ -69,7 +69,7 @@ class CohesiveInclined(Problem):
             raise ParameterError("a", self.a, "a crack (with its cohesive segments) that fits inside the plate")
         if not self.h_cohesive <= self.h:
             raise ParameterError("h_cohesive", self.h_cohesive, f"a size <= h = {self.h:g}")
-        from ..plugins import components
+        from ..registry import installed_components as components
 
         components().cohesive_laws.get(self.law)
         if self.params["opening"] is None:
@@ -118,7 +118,7 @@ class CohesiveInclined(Problem):
         return [Displacement("top", uy=d), Displacement("bottom", uy=-d), Displacement("corner_left", ux=0.0)]
 
     def cohesive_law(self):
-        from ..plugins import components
+        from ..registry import installed_components as components
 
         kw = {"Gc": self.Gc, "sigma_max": self.sigma_max}
         if self.K0 is not None:

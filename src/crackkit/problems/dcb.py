@@ -78,7 +78,7 @@ class DCB(Problem):
     def check(self) -> None:
         if not self.a0 < self.L - 2.0 * self.h:
             raise ParameterError("a0", self.a0, f"a pre-crack shorter than L - 2 h = {self.L - 2 * self.h:g}")
-        from ..plugins import components
+        from ..registry import installed_components as components
 
         components().cohesive_laws.get(self.law)
         if self.params["opening"] is None:
@@ -116,7 +116,7 @@ class DCB(Problem):
         the onset kink of the bilinear law so sharp that Newton's iterations
         cycle whenever a new node reaches the strength.
         """
-        from ..plugins import components
+        from ..registry import installed_components as components
         from ..registry import parameter_names
 
         cls = components().cohesive_laws.get(self.law)

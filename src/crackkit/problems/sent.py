@@ -60,6 +60,19 @@ class SENT(MirrorMixin, Problem):
 
         return self.sigma * self.W, mean(sol, "top") - mean(sol, "bottom")
 
+    def reference_validity(self) -> str:
+        """Why :meth:`reference_K` does not hold for these parameters (empty if it does).
+
+        Tada's formula is stated to 0.5% for any ``a/W`` with ``H/W >= 2`` and
+        free (uniformly loaded) ends. Near ``a/W = 1`` it tends to the
+        deep-crack limit ``K_I = 3.975 M / b^1.5`` of the ligament ``b = W -
+        a`` under the moment ``M = sigma W a / 2`` (0.22% below it at
+        ``a/W = 0.999``), so it holds there too; only ``H/W < 2`` is outside.
+        """
+        if self.H < 2.0 * self.W:
+            return f"Tada's SENT formula needs H/W >= 2 (H/W = {self.H / self.W:.3g})"
+        return ""
+
     def reference_K(self) -> tuple[float, float]:
         """Tada's K_I (and K_II = 0) for this geometry."""
         a, W = self.a, self.W

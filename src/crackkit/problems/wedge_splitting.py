@@ -168,7 +168,7 @@ class WedgeSplitting(Problem):
                                  "tip must not reach the slot bottom)")
         if not self.h_cohesive <= self.h:
             raise ParameterError("h_cohesive", self.h_cohesive, f"<= h = {self.h:g}")
-        from ..plugins import components
+        from ..registry import installed_components as components
 
         components().cohesive_laws.get(self.law)
 
@@ -272,7 +272,7 @@ class WedgeSplitting(Problem):
 
     def cohesive_law(self):
         """The ligament's law; ``K0`` defaults to ``25 E / W`` (onset opening ``sigma_max / K0``)."""
-        from ..plugins import components
+        from ..registry import installed_components as components
         from ..registry import parameter_names
 
         cls = components().cohesive_laws.get(self.law)
