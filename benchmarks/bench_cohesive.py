@@ -43,7 +43,7 @@ HERE = Path(__file__).parent
 
 
 def run_one(n_cz: float) -> dict:
-    from crackkit.cohesive.analysis import run_cohesive
+    from crackkit.analyses.cohesive_growth import run_cohesive
     from crackkit.problems.dcb import DCB
 
     probe = DCB()

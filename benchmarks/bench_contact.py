@@ -145,7 +145,7 @@ def bench_hertz(h_contact):
 
 
 def hertz_elastic(h_contact):
-    from crackkit.contact.analysis import run_contact
+    from crackkit.analyses.contact import run_contact
     from crackkit.problems.hertz import Hertz
 
     pb = Hertz(rigid=False, h_contact=h_contact, steps=4)

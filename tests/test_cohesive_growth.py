@@ -8,7 +8,7 @@ import pytest
 import skfem
 
 from crackkit.cohesive import Bilinear
-from crackkit.cohesive.analysis import run_cohesive
+from crackkit.analyses.cohesive_growth import run_cohesive
 from crackkit.cohesive.insertion import criticality, leading_point, make_criteria
 from crackkit.cohesive.model import CohesiveCrack, CohesiveModel
 from crackkit.cohesive.transfer import interpolate_displacement, transfer_history
@@ -17,7 +17,7 @@ from crackkit.criteria.msed import MinimumStrainEnergyDensity
 from crackkit.criteria.mts import MaximumTangentialStress
 from crackkit.errors import ParameterError
 from crackkit.geometry import CrackPath, Domain
-from crackkit.growth import tip_states
+from crackkit.analyses.lefm_growth import tip_states
 from crackkit.lefm import displacement_basis, solve_problem
 from crackkit.mesh import build_mesh
 from crackkit.problems.cohesive_inclined import CohesiveInclined

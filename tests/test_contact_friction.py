@@ -6,7 +6,7 @@ import pytest
 import skfem
 
 from crackkit.contact import Body, ContactModel, Fix, Load, PairSpec, RigidSurface, return_map, solve
-from crackkit.contact.analysis import run_contact
+from crackkit.analyses.contact import run_contact
 from crackkit.contact.segment import assemble_pairs
 from crackkit.materials import LinearElastic
 from crackkit.problems.sliding_block import SlidingBlock

@@ -1,4 +1,4 @@
-"""Cohesive growth by insertion in a body in frictional contact (``crackkit.contact.growth``).
+"""Cohesive growth by insertion in a body in frictional contact (``crackkit.analyses.contact_growth``).
 
 References, each independent of the code under test:
 
@@ -22,8 +22,8 @@ import math
 import numpy as np
 import pytest
 
-from crackkit.analysis import get_analysis
-from crackkit.contact.growth import grow_contact, tip_state
+from crackkit.analyses.base import get_analysis
+from crackkit.analyses.contact_growth import grow_contact, tip_state
 from crackkit.cohesive.insertion import kink, make_criteria
 from crackkit.errors import ParameterError
 from crackkit.problems.wedge_growth import WedgeGrowth

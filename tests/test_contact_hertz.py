@@ -6,7 +6,7 @@ import json
 import numpy as np
 import pytest
 
-from crackkit.contact.analysis import run_contact
+from crackkit.analyses.contact import run_contact
 from crackkit.problems.hertz import Hertz, edge_of_contact, hertz_2d
 
 
@@ -74,8 +74,8 @@ def test_hertz_elastic_half_space():
 
 
 def test_contact_analysis_is_dispatched():
-    from crackkit.analysis import get_analysis
-    from crackkit.contact.analysis import contact_analysis
+    from crackkit.analyses.base import get_analysis
+    from crackkit.analyses.contact import contact_analysis
 
     assert Hertz.analysis == "contact"
     assert get_analysis("contact") is contact_analysis

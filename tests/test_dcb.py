@@ -140,7 +140,7 @@ def test_dissipation_of_the_broken_part_is_gc_times_its_area(run):
 
 def test_forces_scale_with_the_width():
     """A short elastic run with b = 2: the force (and stiffness) per the whole width doubles."""
-    from crackkit.cohesive.analysis import run_cohesive
+    from crackkit.analyses.cohesive_growth import run_cohesive
 
     a = run_cohesive(DCB(opening=0.5, steps=2), out=None)
     b = run_cohesive(DCB(opening=0.5, steps=2, b=2.0), out=None)
@@ -173,7 +173,7 @@ def test_through_crack_mesh_and_parameters():
 
 def test_units_are_the_users_si_and_mm_give_the_same_run():
     """The same specimen in N-mm-MPa and in SI (m, Pa, J/m^2): equal forces, energies scaled by 1e-3."""
-    from crackkit.cohesive.analysis import run_cohesive
+    from crackkit.analyses.cohesive_growth import run_cohesive
 
     mm = DCB(opening=2.6, steps=4)
     si = DCB(L=0.04, h=0.001, b=0.001, a0=0.025, E=1e11, Gc=300.0, sigma_max=4e7, opening=2.6e-3, steps=4)
@@ -189,7 +189,7 @@ def test_units_are_the_users_si_and_mm_give_the_same_run():
 def test_api_run_hands_cohesive_problems_to_their_analysis(tmp_path):
     """``crackkit.api.run`` dispatches on the problem's analysis; the elastic part is beam theory."""
     from crackkit.api import run
-    from crackkit.cohesive.analysis import CohesiveResult
+    from crackkit.analyses.cohesive_growth import CohesiveResult
 
     res = run("dcb", parameters={"opening": 0.5}, steps=2, out=tmp_path)
     assert isinstance(res, CohesiveResult) and res.stop_reason == "final load reached"
@@ -207,7 +207,7 @@ def test_unknown_law_lists_the_known_ones():
 
 
 def test_kinematics_the_cohesive_analysis_cannot_honour_are_refused():
-    from crackkit.cohesive.analysis import run_cohesive
+    from crackkit.analyses.cohesive_growth import run_cohesive
 
     with pytest.raises(ParameterError, match="large_deformation"):
         run_cohesive(DCB(large_deformation=True), out=None)

@@ -213,7 +213,7 @@ def test_ctrl_c_in_a_contact_run(tmp_path):
 
 
 def test_an_error_in_a_contact_growth_run(tmp_path):
-    from crackkit.contact.growth import grow_contact
+    from crackkit.analyses.contact_growth import grow_contact
     from crackkit.problems.wedge_growth import WedgeGrowth
 
     with pytest.raises(RuntimeError, match="injected"):
@@ -225,7 +225,7 @@ def test_an_error_in_a_contact_growth_run(tmp_path):
 
 
 def test_ctrl_c_before_the_first_step_still_leaves_a_summary(tmp_path, monkeypatch, capsys):
-    import crackkit.cohesive.analysis as cohesive
+    import crackkit.analyses.cohesive_growth as cohesive
 
     def interrupted(*a, **k):
         raise KeyboardInterrupt

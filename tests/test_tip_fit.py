@@ -10,11 +10,11 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from crackkit import williams
-from crackkit.cohesive.analysis import CohesiveOptions, run_cohesive
+from crackkit.analyses.cohesive_growth import CohesiveOptions, run_cohesive
 from crackkit.criteria.merr import MaximumEnergyReleaseRate
 from crackkit.criteria.msed import MinimumStrainEnergyDensity
 from crackkit.criteria.mts import MaximumTangentialStress
-from crackkit.growth import tip_states
+from crackkit.analyses.lefm_growth import tip_states
 from crackkit.lefm import displacement_basis, solve_problem
 from crackkit.problems import SENT
 from crackkit.problems.center_crack import CenterCrack

@@ -174,7 +174,7 @@ def test_contact_run_files(tmp_path):
     import csv
     import json
 
-    from crackkit.contact.analysis import run_contact
+    from crackkit.analyses.contact import run_contact
 
     res = run_contact(WedgeSplitting(mu=0.3, travel=0.04, steps=2), out=tmp_path, fields=False)
     with open(tmp_path / "history.csv") as fh:

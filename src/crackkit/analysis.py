@@ -1,55 +1,9 @@
-"""Kinds of analysis a problem can ask for, dispatched by ``crackkit run``.
+"""Deprecated alias of :mod:`crackkit.analyses.base` (moved there; this path goes in the next release)."""
+import sys
+import warnings
 
-A problem names its analysis in the class attribute ``analysis`` (default
-``"lefm-growth"``). An analysis is a function
-``fn(problem, *, out, progress, **options) -> result`` whose result has a
-``summary() -> dict`` method; ``options`` are the run settings of the command
-line and config file (``criterion``, ``criteria``, ``da``, ``steps``, ``solver``,
-...), each analysis taking those it understands.
-"""
-from __future__ import annotations
+from .analyses import base as _moved
 
-from typing import Callable
-
-from .errors import ParameterError
-
-_ANALYSES: dict[str, Callable] = {}
-
-
-def register_analysis(name: str) -> Callable[[Callable], Callable]:
-    """Decorator registering an analysis function under ``name``."""
-
-    def deco(fn: Callable) -> Callable:
-        _ANALYSES[name] = fn
-        return fn
-
-    return deco
-
-
-def get_analysis(name: str) -> Callable:
-    """The analysis function registered as ``name``."""
-    _load_builtin()
-    try:
-        return _ANALYSES[name]
-    except KeyError:
-        raise ParameterError("analysis", name, "one of " + ", ".join(sorted(_ANALYSES))) from None
-
-
-def _load_builtin() -> None:
-    import importlib
-
-    for mod in ("crackkit.growth", "crackkit.cohesive.analysis", "crackkit.continuum.analysis",
-                "crackkit.contact.analysis", "crackkit.contact.growth"):
-        try:
-            importlib.import_module(mod)
-        except ModuleNotFoundError as exc:
-            if exc.name is None or not mod.startswith(exc.name):
-                raise
-
-
-@register_analysis("lefm-growth")
-def lefm_growth(problem, *, out=None, progress=None, **options):
-    """Quasi-static LEFM growth with remeshing (:func:`crackkit.api.run`)."""
-    from .api import run
-
-    return run(problem, out=out, progress=progress, **options)
+warnings.warn("crackkit.analysis moved to crackkit.analyses.base; the old path will be removed in the next release",
+              DeprecationWarning, stacklevel=2)
+sys.modules[__name__] = _moved

@@ -10,7 +10,8 @@ import datetime as _dt
 from pathlib import Path
 from typing import Any, Sequence
 
-from .growth import GrowthOptions, GrowthResult, grow
+from .errors import ParameterError
+from .analyses.lefm_growth import GrowthOptions, GrowthResult, grow, run_lefm_growth  # noqa: F401  (public names)
 from .validate import boolean
 
 
@@ -21,6 +22,31 @@ def make_problem(problem: str | Any, parameters: dict | None = None):
     from .plugins import components
 
     return components().problems.create(problem, **(parameters or {}))
+
+
+def build_problem(name: str | None, config: dict, overrides: dict) -> tuple[str, Any]:
+    """The problem named by ``name`` (or the config's ``problem``) with the config's parameters and ``overrides``.
+
+    Parameters
+    ----------
+    name : str or None
+        Registered problem name; ``None`` takes ``config["problem"]``.
+    config : dict
+        A loaded config file (:func:`crackkit.config.load_config`).
+    overrides : dict
+        Parameters that win over the config's ``[parameters]`` (the ``--set`` flags).
+
+    Returns
+    -------
+    tuple
+        ``(name, problem)``.
+    """
+    if not name:
+        name = config.get("problem")
+    if not name:
+        raise ParameterError("problem", None, "a problem name (argument or 'problem' in the config)")
+    params = {**config.get("parameters", {}), **overrides}
+    return name, make_problem(name, params)
 
 
 def default_out(problem_name: str) -> Path:
@@ -64,7 +90,6 @@ def run(problem: str | Any, *, criterion: str | None = None, criteria: Sequence[
     (``"interrupted"``, or the error on one line) and ``last_step``, and the
     plots of what it has, then raises.
     """
-    from .output import RunWriter
     from .runfiles import check_out, summary_on_stop
 
     prob = make_problem(problem, parameters)
@@ -72,7 +97,7 @@ def run(problem: str | Any, *, criterion: str | None = None, criteria: Sequence[
     if kind != "lefm-growth":
         if out is not None:
             check_out(out, overwrite=boolean("overwrite", overwrite))
-        from .analysis import get_analysis
+        from .analyses.base import get_analysis
 
         explicit = {"criteria": tuple(criteria) or None, "criterion_parameters": criterion_parameters, "da": da,
                     "solver": solver, "sif_radius": sif_radius, "fields": fields, "plots": plots,
@@ -83,19 +108,10 @@ def run(problem: str | Any, *, criterion: str | None = None, criteria: Sequence[
         return res
     if options:
         raise TypeError(f"run() got unexpected options for a LEFM growth run: {sorted(options)}")
-    opts = GrowthOptions(criterion=criterion or "mts", criteria=tuple(criteria),
-                         criterion_parameters=dict(criterion_parameters or {}),
-                         da=da, da_relative=da_relative, adaptive=adaptive, corrector=corrector,
-                         steps=10 if steps is None else steps,
-                         max_length=max_length, solver=solver, sif_method=sif_method, sif_radius=sif_radius,
-                         fields=fields).checked()
-    if out is not None:
-        check_out(out, overwrite=boolean("overwrite", overwrite))
-    with summary_on_stop(out, prob):
-        writer = RunWriter(out, fields=fields, plots=plots) if out is not None else None
-        res = grow(prob, opts, writer=writer, progress=progress)
-    res.out = None if out is None else str(out)
-    return res
+    return run_lefm_growth(prob, criterion=criterion, criteria=criteria, criterion_parameters=criterion_parameters,
+                           da=da, da_relative=da_relative, adaptive=adaptive, corrector=corrector, steps=steps,
+                           max_length=max_length, solver=solver, sif_method=sif_method, sif_radius=sif_radius,
+                           out=out, overwrite=overwrite, fields=fields, plots=plots, progress=progress)
 
 
 def _run_one(kwargs: dict) -> dict:

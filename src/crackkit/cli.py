@@ -2,7 +2,6 @@
 from __future__ import annotations
 
 import argparse
-import json
 import math
 import sys
 import time
@@ -10,7 +9,10 @@ from typing import Any, Sequence
 
 from ._version import __version__
 from .config import load_config, parse_set
+from .api import build_problem
 from .errors import CrackkitError
+from .jsonio import dump_json
+from .jsonio import jsonable as _jsonable  # noqa: F401  (the old name, for plug-ins)
 
 
 #: What ``crackkit --help`` says (plain text: the module docstring is reST).
@@ -25,24 +27,6 @@ def _components():
     return components()
 
 
-def _jsonable(x: Any) -> Any:
-    import numpy as np
-
-    if isinstance(x, dict):
-        return {str(k): _jsonable(v) for k, v in x.items()}
-    if isinstance(x, (list, tuple)):
-        return [_jsonable(v) for v in x]
-    if isinstance(x, np.ndarray):
-        return x.tolist()
-    if isinstance(x, np.generic):
-        return x.item()
-    if isinstance(x, float) and not math.isfinite(x):
-        return None
-    return x
-
-
-def dump_json(obj: Any) -> str:
-    return json.dumps(_jsonable(obj), indent=2)
 
 
 # --- plugins -----------------------------------------------------------------------
@@ -87,15 +71,6 @@ def cmd_kink(args) -> int:
 
 
 # --- sif ---------------------------------------------------------------------------
-def build_problem(name: str | None, config: dict, overrides: dict):
-    if not name:
-        name = config.get("problem")
-    if not name:
-        from .errors import ParameterError
-
-        raise ParameterError("problem", None, "a problem name (argument or 'problem' in the config)")
-    params = {**config.get("parameters", {}), **overrides}
-    return name, _components().problems.create(name, **params)
 
 
 def cmd_sif(args) -> int:

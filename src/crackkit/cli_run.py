@@ -5,7 +5,9 @@ import sys
 import time
 
 from .config import load_config, parse_set
+from .api import build_problem
 from .errors import OutputFolderError, ParameterError
+from .jsonio import dump_json
 
 
 class ProgressBar:
@@ -129,20 +131,19 @@ def _out_checked(args, cfg: dict, out: str) -> bool:
 
 def cmd_run(args) -> int:
     from .api import default_out
-    from .cli import build_problem, dump_json
 
     cfg = load_config(args.config)
     name, problem = build_problem(args.problem, cfg, parse_set(args.set))
     kw = _options(args, cfg)
     out = args.out or cfg.get("out") or str(default_out(name))
-    from .analysis import get_analysis
+    from .analyses.base import get_analysis
     from .runfiles import summary_on_stop
 
     kind = getattr(problem, "analysis", "lefm-growth")
     analysis = get_analysis(kind)
     if kind == "lefm-growth":
         # validate everything before any work starts
-        from .growth import GrowthOptions
+        from .analyses.lefm_growth import GrowthOptions
 
         GrowthOptions(**{k: v for k, v in kw.items() if k in GrowthOptions.__dataclass_fields__}).checked()
         kw["overwrite"] = _out_checked(args, cfg, out)  # api.run checks again: the same answer
@@ -162,14 +163,13 @@ def cmd_run(args) -> int:
 
 def cmd_compare(args) -> int:
     from .api import compare, default_out
-    from .cli import build_problem, dump_json
 
     cfg = load_config(args.config)
     name, problem = build_problem(args.problem, cfg, parse_set(args.set))
     kw = _options(args, cfg)
     crits = list(kw.pop("criteria", ()) or ("mts", "msed", "merr"))
     kw.pop("criterion", None)
-    from .growth import GrowthOptions
+    from .analyses.lefm_growth import GrowthOptions
 
     for c in crits:
         GrowthOptions(criterion=c, **{k: v for k, v in kw.items() if k in GrowthOptions.__dataclass_fields__}).checked()
@@ -207,7 +207,6 @@ def parse_vary(items) -> dict:
 
 def cmd_sweep(args) -> int:
     from .api import default_out
-    from .cli import dump_json
     from .sweep import sweep
 
     cfg = load_config(args.config)

@@ -159,6 +159,18 @@ def _in_polygon(poly: np.ndarray, xy: np.ndarray) -> np.ndarray:
     return (np.count_nonzero(crosses & (x < xint), axis=1) % 2) == 1
 
 
+def sides_of_path(points: np.ndarray, xy: np.ndarray) -> np.ndarray:
+    """Signed side (> 0 left) of each point ``xy`` (n, 2) relative to its nearest segment of a polyline."""
+    a, b = points[:-1], points[1:]
+    d = b - a  # (s, 2)
+    rel = xy[:, None, :] - a[None]  # (n, s, 2)
+    t = np.clip(np.einsum("nsj,sj->ns", rel, d) / np.einsum("sj,sj->s", d, d), 0.0, 1.0)
+    dist = np.linalg.norm(rel - t[..., None] * d[None], axis=2)
+    k = np.argmin(dist, axis=1)
+    r = rel[np.arange(len(xy)), k]
+    return d[k, 0] * r[:, 1] - d[k, 1] * r[:, 0]
+
+
 def _mirror(p, axis: str, at: float) -> tuple[float, float]:
     x, y = p
     return (2 * at - x, y) if axis == "x" else (x, 2 * at - y)

@@ -28,7 +28,7 @@ import skfem
 
 from .errors import GeometryError, ParameterError, SolverError  # noqa: F401 (GeometryError re-exported)
 from .mesh import CrackMesh, build_mesh
-from .problems.base import Displacement, PointForce, Traction
+from .fem.bc import Displacement, PointForce, Traction
 from .sif import SIFResult, compute_sif, warn_invalid
 
 

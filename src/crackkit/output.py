@@ -12,6 +12,7 @@ from pathlib import Path
 import numpy as np
 
 from .fields import nodal_stress, vertex_displacement
+from .jsonio import jsonable
 
 
 class RunWriter:
@@ -100,10 +101,7 @@ def _fmt(v):
     return v
 
 
-def _jsonable(x):
-    from .cli import _jsonable as j
-
-    return j(x)
+_jsonable = jsonable
 
 
 def write_path(path: Path, cracks) -> None:

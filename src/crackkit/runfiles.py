@@ -23,6 +23,7 @@ from pathlib import Path
 from typing import Any, Iterator
 
 from .errors import OutputFolderError
+from .jsonio import jsonable as _jsonable
 
 __all__ = ["OUTPUT_FILES", "check_out", "clear_outputs", "stop_reason", "write_summary", "summary_on_stop"]
 
@@ -177,8 +178,6 @@ def write_summary(out: str | Path, summary: dict) -> dict:
     dict
         The summary as written.
     """
-    from .cli import _jsonable
-
     folder = Path(out)
     summary = {**summary, "out": str(folder), "last_step": last_step(folder)}
     (folder / "summary.json").write_text(json.dumps(_jsonable(summary), indent=2))

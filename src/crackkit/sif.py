@@ -34,7 +34,9 @@ import skfem
 
 from . import williams
 from .errors import ParameterError
+from .geometry import sides_of_path  # noqa: F401  (also its old home)
 from .mesh import CrackMesh, TipInfo
+from .tipfit import fit_williams
 
 
 @dataclass(frozen=True)
@@ -370,18 +372,6 @@ def displacement_correlation(basis: skfem.Basis, u: np.ndarray, material, cmesh:
     return SIFResult(KI, KII, (KI**2 + KII**2) / material.E_prime, "dcm", r_d)
 
 
-def sides_of_path(points: np.ndarray, xy: np.ndarray) -> np.ndarray:
-    """Signed side (> 0 left) of each point ``xy`` (n, 2) relative to its nearest segment of a polyline."""
-    a, b = points[:-1], points[1:]
-    d = b - a  # (s, 2)
-    rel = xy[:, None, :] - a[None]  # (n, s, 2)
-    t = np.clip(np.einsum("nsj,sj->ns", rel, d) / np.einsum("sj,sj->s", d, d), 0.0, 1.0)
-    dist = np.linalg.norm(rel - t[..., None] * d[None], axis=2)
-    k = np.argmin(dist, axis=1)
-    r = rel[np.arange(len(xy)), k]
-    return d[k, 0] * r[:, 1] - d[k, 1] * r[:, 0]
-
-
 def williams_fit(basis: skfem.Basis, u: np.ndarray, material, cmesh: CrackMesh, tip: TipInfo,
                  radius: float | None = None, inner: float = 0.25) -> SIFResult:
     """K_I, K_II by a Williams-series fit in the annulus ``inner * r_d <= r <= r_d`` (see :mod:`crackkit.tipfit`).
@@ -389,7 +379,6 @@ def williams_fit(basis: skfem.Basis, u: np.ndarray, material, cmesh: CrackMesh, 
     ``J`` is ``(K_I^2 + K_II^2) / E'``; the T-stress is in
     :func:`crackkit.tipfit.fit_williams`'s result.
     """
-    from .tipfit import fit_williams
 
     r_d = default_radius(cmesh, tip) if radius is None else float(radius)
     if not r_d > 0:

@@ -53,6 +53,7 @@ import numpy as np
 import skfem
 
 from .errors import ParameterError
+from .geometry import sides_of_path
 
 __all__ = ["WilliamsFit", "series_displacement", "fit_williams", "DEFAULT_ORDERS"]
 
@@ -168,7 +169,6 @@ def fit_williams(basis: skfem.Basis, u: np.ndarray, material, position, directio
     -------
     WilliamsFit
     """
-    from .sif import sides_of_path
 
     orders = tuple(int(n) for n in orders)
     if not {0, 1, 2} <= set(orders):

@@ -41,7 +41,7 @@ import skfem
 from ..errors import GeometryError, ParameterError
 from ..geometry import CrackPath
 from ..mesh import CrackMesh
-from ..problems.base import Displacement
+from ..fem.bc import Displacement
 from ..validate import number
 from .interface import CohesiveInterface, project_on_polyline
 

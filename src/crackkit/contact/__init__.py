@@ -11,7 +11,7 @@
   complex-step consistent tangents; node-to-segment for comparison.
 * :mod:`~crackkit.contact.friction` -- Coulomb return mapping and its history.
 * :mod:`~crackkit.contact.solver` -- Newton with line search, cut-back, energy balance.
-* :mod:`~crackkit.contact.analysis` -- ``crackkit run`` for ``analysis = "contact"`` problems.
+* :mod:`~crackkit.analyses.contact` -- ``crackkit run`` for ``analysis = "contact"`` problems.
 
 See ``docs/contact.md``.
 """

@@ -35,7 +35,7 @@ import scipy.sparse as sp
 import skfem
 
 from ..errors import ParameterError
-from ..problems.base import Displacement, Traction
+from ..fem.bc import Displacement, Traction
 
 __all__ = ["Fix", "Load", "Body", "RigidSurface", "Surface", "MultiBody", "ramp"]
 

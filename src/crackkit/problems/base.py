@@ -31,6 +31,7 @@ from dataclasses import dataclass, field
 from typing import Any, Callable, Sequence
 
 from ..errors import ParameterError, did_you_mean
+from ..fem.bc import Displacement, PointForce, Traction  # noqa: F401  (public: problem authors import them here)
 from ..geometry import CrackPath, Domain
 from ..validate import boolean, choice, integer, number
 
@@ -92,35 +93,6 @@ def _kind_of(v: Any) -> str:
     if isinstance(v, float):
         return "float"
     return "str"
-
-
-# --- boundary conditions -----------------------------------------------------------
-
-
-@dataclass(frozen=True)
-class Traction:
-    """Dead traction on a named boundary: a vector (tx, ty) or ``f(x, y) -> (tx, ty)``."""
-
-    boundary: str
-    value: tuple[float, float] | Callable
-
-
-@dataclass(frozen=True)
-class Displacement:
-    """Prescribed displacement components on a named boundary or named point (None = free)."""
-
-    where: str
-    ux: float | None = None
-    uy: float | None = None
-
-
-@dataclass(frozen=True)
-class PointForce:
-    """Concentrated force (per unit thickness) at a named domain point."""
-
-    point: str
-    fx: float = 0.0
-    fy: float = 0.0
 
 
 # --- the problem base class ----------------------------------------------------------

@@ -18,7 +18,7 @@ class Cantilever(Problem):
     ``3 load / (2 h) (1 - 4 y^2 / h^2)`` (``traction="parabolic"``, the
     distribution of beam theory) or uniform. The clamp fixes both
     displacement components on ``x = 0``. There is no crack: the problem's
-    analysis is ``"static"`` (one continuum solve, :mod:`crackkit.continuum.analysis`),
+    analysis is ``"static"`` (one continuum solve, :mod:`crackkit.analyses.static`),
     meshed with a structured grid of ``nx x ny`` cells, two triangles each.
     Note that ``h`` is the *depth* of the beam here; the mesh is set by ``nx``,
     ``ny``.

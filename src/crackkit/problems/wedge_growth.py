@@ -4,7 +4,7 @@
 (rigid wedge, Coulomb friction on the groove faces, cohesive zone ahead of a
 traction-free pre-crack) with two changes: the cohesive part of the crack
 starts short (``ligament``) and grows by insertion along the direction the
-criterion picks (:func:`crackkit.contact.growth.grow_contact`), and the
+criterion picks (:func:`crackkit.analyses.contact_growth.grow_contact`), and the
 wedge's axis of travel can be tilted by ``tilt_deg`` from the vertical
 (positive: the wedge moves down and towards ``+x``), which loads the two
 halves unequally. The mesh is built by gmsh on the whole block around the
@@ -161,4 +161,3 @@ class WedgeGrowth(WedgeSplitting):
         return {"H_left": f["H_left"], "H_right": f["H_right"], "P": f["P"]}
 
 
-from ..contact import growth as _growth  # noqa: E402,F401  (registers the "contact-growth" analysis)

@@ -1,0 +1,773 @@
+"""The cohesive analysis behind ``crackkit run`` for problems with ``analysis = "cohesive"``.
+
+Displacement control: the load parameter ``lam`` goes from 0 to 1 and
+scales the problem's prescribed displacements (and dead loads). Every
+increment is solved by :class:`crackkit.solvers.nonlinear.NewtonSolver`
+(line search, cut-back and growth of the increment); the cohesive history
+is committed only when an increment has converged.
+
+Paths that grow (a :class:`~crackkit.cohesive.model.CohesiveCrack` with
+``grow_ends``) are extended by cohesive insertion: when the leading cohesive
+point at a growing end reaches damage onset (:mod:`crackkit.cohesive.insertion`),
+the increment that overshot the onset by more than ``event_tol`` is cut back
+(event location), the driving criterion reads the fields around the
+cohesive tip and picks the direction, a cohesive segment of length ``da`` is
+added, the mesh is rebuilt around the path, the displacement (side-aware)
+and the cohesive history (by arc length, never decreasing) are carried over
+(:mod:`crackkit.cohesive.transfer`), equilibrium is restored at the same
+load, and loading goes on. Insertions repeat at a fixed load while a new
+leading point is critical (unstable growth).
+
+Energy bookkeeping at every converged step: ``W_ext`` (trapezoidal rule over
+the steps of reaction times prescribed-displacement increment, plus dead
+loads), ``U_S``, ``U_G`` (cohesive dissipation), ``U_coh`` (recoverable
+cohesive energy), ``U_visc`` (viscous regularisation), and ``remesh`` (the
+change of the stored-plus-dissipated energy when the model is rebuilt at a
+fixed load); ``energy_error = (W_ext + remesh - U_S - U_G - U_coh - U_visc) / W_ext``.
+"""
+from __future__ import annotations
+
+import csv
+import json
+import math
+import time
+from dataclasses import dataclass, field, fields, replace
+from pathlib import Path
+from typing import Any, Callable
+
+import numpy as np
+
+from .base import register_analysis
+from ..errors import GeometryError
+from ..mesh import build_mesh
+from ..validate import boolean, choice, integer, number
+from ..cohesive.insertion import kink, leading_criticality, make_criteria, tip_state
+from ..cohesive.model import CohesiveCrack, CohesiveModel
+from ..cohesive.transfer import interpolate_displacement, transfer_history
+
+__all__ = ["CohesiveOptions", "CohesiveResult", "run_cohesive", "crack_measures"]
+
+
+@dataclass(frozen=True)
+class CohesiveOptions:
+    """Settings of a cohesive run (the run options it understands; see :func:`run_cohesive`)."""
+
+    criterion: str = "msed"
+    criteria: tuple = ()
+    criterion_parameters: dict = field(default_factory=dict)
+    source: str = "k"
+    da: float | None = None
+    steps: int | None = None
+    increments: int | None = None
+    solver: str = "auto"
+    fields: bool = True
+    plots: bool = True
+    field_every: int | None = None
+    line_search: str = "none"
+    max_iter: int = 25
+    rtol: float = 1e-6
+    etol: float = 1e-12
+    event_tol: float = 0.05
+    max_insertions_per_load: int = 40
+    r_c: float | None = None
+    sif_radius: float | None = None
+    sif_method: str = "interaction"
+    min_increment: float = 1.0 / 32.0
+    jumps: tuple = (1.0, 2.0)
+    cycle_iterations: int = 4
+    stabilization: float | None = None
+    stabilization_span: float = 1.0
+    predictor: str = "secant"
+    backoff: bool = True
+
+    @classmethod
+    def from_options(cls, options: dict) -> "CohesiveOptions":
+        """Build from run options, ignoring the ones this analysis does not use."""
+        names = {f.name for f in fields(cls)}
+        kw = {k: v for k, v in options.items() if k in names and v is not None}
+        if "criteria" in kw and isinstance(kw["criteria"], str):
+            kw["criteria"] = tuple(c for c in kw["criteria"].split(",") if c)
+        return cls(**kw).checked()
+
+    def checked(self) -> "CohesiveOptions":
+        from ..registry import installed_components as components
+
+        comps = components()
+        comps.criteria.get(self.criterion)
+        crit = tuple(dict.fromkeys((self.criterion, *self.criteria)))
+        for c in crit:
+            comps.criteria.get(c)
+        return replace(
+            self, criteria=crit,
+            da=None if self.da is None else number("da", self.da, gt=0.0),
+            steps=None if self.steps is None else integer("steps", self.steps, ge=0),
+            increments=None if self.increments is None else integer("increments", self.increments, ge=1),
+            fields=boolean("fields", self.fields), plots=boolean("plots", self.plots),
+            field_every=None if self.field_every is None else integer("field_every", self.field_every, ge=1),
+            line_search=choice("line_search", self.line_search, ("energy", "residual", "none")),
+            source=choice("source", self.source, ("k", "fields")),
+            max_iter=integer("max_iter", self.max_iter, ge=1), rtol=number("rtol", self.rtol, gt=0.0),
+            etol=number("etol", self.etol, gt=0.0), event_tol=number("event_tol", self.event_tol, gt=0.0),
+            max_insertions_per_load=integer("max_insertions_per_load", self.max_insertions_per_load, ge=1),
+            r_c=None if self.r_c is None else number("r_c", self.r_c, gt=0.0),
+            sif_radius=None if self.sif_radius is None else number("sif_radius", self.sif_radius, gt=0.0),
+            sif_method=choice("sif_method", self.sif_method, ("interaction", "fit")),
+            min_increment=number("min_increment", self.min_increment, gt=0.0),
+            jumps=tuple(number("jumps", j, gt=0.0) for j in self.jumps),
+            cycle_iterations=integer("cycle_iterations", self.cycle_iterations, ge=1),
+            stabilization=None if self.stabilization is None else number("stabilization", self.stabilization,
+                                                                          ge=0.0),
+            stabilization_span=number("stabilization_span", self.stabilization_span, gt=0.0),
+            predictor=choice("predictor", self.predictor, ("none", "secant")),
+            backoff=boolean("backoff", self.backoff))
+
+
+@dataclass
+class CohesiveResult:
+    """What a cohesive run produced (also written to files when ``out`` was given)."""
+
+    problem: str
+    parameters: dict
+    options: CohesiveOptions
+    history: list = field(default_factory=list)
+    paths: list = field(default_factory=list)
+    stop_reason: str = ""
+    wall_time: float = 0.0
+    dofs: int = 0
+    out: str | None = None
+    model: CohesiveModel | None = None
+    u: np.ndarray | None = None
+    insertions: int = 0
+    increments: int = 0
+    cutbacks: int = 0
+    law: str = ""
+    reference: dict = field(default_factory=dict)
+    notes: list = field(default_factory=list)
+    reference_curve: Callable | None = None
+    kinks: list = field(default_factory=list)
+    #: whether a path grows by insertion (otherwise no criterion is involved)
+    grows: bool = False
+
+    def column(self, key: str) -> np.ndarray:
+        """One column of the history as an array."""
+        return np.array([r.get(key, np.nan) for r in self.history], dtype=float)
+
+    def summary(self) -> dict:
+        from .._version import __version__
+
+        F = self.column("force") if self.history else np.zeros(0)
+        d = self.column("displacement") if self.history else np.zeros(0)
+        err = self.column("energy_error") if self.history else np.zeros(0)
+        k = int(np.nanargmax(F)) if F.size and np.isfinite(F).any() else None
+        last = self.history[-1] if self.history else {}
+        return {
+            "problem": self.problem, "analysis": "cohesive", "parameters": self.parameters,
+            "law": self.law, "criterion": self.options.criterion if self.grows else None,
+            "criteria": list(self.options.criteria) if self.grows else [],
+            "steps": len(self.history) - 1 if self.history else 0, "increments": self.increments,
+            "insertions": self.insertions, "cutbacks": self.cutbacks, "stop_reason": self.stop_reason,
+            "wall_time": self.wall_time, "dofs": self.dofs, "crackkit_version": __version__,
+            "peak_force": None if k is None else float(F[k]),
+            "peak_displacement": None if k is None else float(d[k]),
+            "final_force": last.get("force"), "final_displacement": last.get("displacement"),
+            "final_crack_length": last.get("crack_length"), "final_cz_length": last.get("cz_length"),
+            "max_energy_error": float(np.nanmax(np.abs(err[1:]))) if err.size > 1 else 0.0,
+            "U_G": last.get("U_G"), "W_ext": last.get("W_ext"),
+            "da": self.options.da if self.grows else None, "reference": self.reference, "notes": self.notes, "kinks": self.kinks,
+            "final_length": [c.length for c in self.paths],
+        }
+
+
+# ---------------------------------------------------------------------------------
+def crack_measures(model: CohesiveModel, index: int = 0, state: Any = None) -> dict:
+    """Damage front, fully damaged (crack) length and cohesive zone length of crack ``index``.
+
+    The front is placed midway between the last fully damaged point and the
+    next one (the same for the onset edge of the process zone), so both
+    lengths are geometric, independent of the quadrature weights. Returns
+    NaN entries when the crack has no interface.
+    """
+    cc = model.cracks[index]
+    path = model.cmesh.cracks[index]
+    iv = cc.free_interval()
+    L = path.length
+    f0, f1 = (iv if iv is not None else (None, None))
+    prof = model.damage_profile(index, state)
+    out = {"crack_length": float(f1 - f0) if iv is not None else 0.0, "cz_length": 0.0,
+           "front_x": math.nan, "front_y": math.nan, "broken_dissipation": 0.0, "broken_length": 0.0}
+    if prof is None:
+        return out
+    s, dmg, broken = prof["s"], prof["damage"], prof["broken"]
+    order = np.argsort(s, kind="stable")
+    s, dmg, broken = s[order], dmg[order], broken[order]
+    w, diss = prof["weights"][order], prof["dissipated"][order]
+    out["broken_dissipation"] = float(np.sum((w * diss)[broken]))
+    total_broken = 0.0
+    total_cz = 0.0
+    front_s = None
+    sides = []
+    if iv is None:
+        sides.append(("up", 0.0))
+    else:
+        sides += [("up", f1), ("down", f0)]
+    for side, start in sides:
+        sel = s >= start - 1e-12 * max(L, 1.0) if side == "up" else s <= start + 1e-12 * max(L, 1.0)
+        ss, bb, dd = s[sel], broken[sel], dmg[sel]
+        if side == "down":
+            ss, bb, dd = (start - ss)[::-1], bb[::-1], dd[::-1]
+            base = 0.0
+        else:
+            ss = ss - start
+            base = 0.0
+        if ss.size == 0:
+            continue
+        fb = _edge(ss, bb)
+        fd = _edge(ss, dd > 0.0)
+        total_broken += fb - base
+        total_cz += max(fd - fb, 0.0)
+        if side == "up":
+            front_s = start + fb
+        elif front_s is None:
+            front_s = start - fb
+    out["crack_length"] = (float(f1 - f0) if iv is not None else 0.0) + total_broken
+    out["broken_length"] = total_broken
+    out["cz_length"] = total_cz
+    if front_s is not None:
+        xy = _point_at(path.points, front_s)
+        out["front_x"], out["front_y"] = float(xy[0]), float(xy[1])
+    return out
+
+
+def _edge(s: np.ndarray, flag: np.ndarray) -> float:
+    """Extent of the leading run of ``flag`` from ``s = 0``: midway to the first point without it."""
+    if not flag.size or not flag[0]:
+        return 0.0
+    off = np.flatnonzero(~flag)
+    if off.size == 0:
+        return float(s[-1])
+    k = off[0]
+    return float(0.5 * (s[k - 1] + s[k]))
+
+
+def _point_at(points: np.ndarray, s: float) -> np.ndarray:
+    seg = np.linalg.norm(np.diff(points, axis=0), axis=1)
+    cum = np.r_[0.0, np.cumsum(seg)]
+    return np.array([np.interp(s, cum, points[:, 0]), np.interp(s, cum, points[:, 1])])
+
+
+# ---------------------------------------------------------------------------------
+class _Writer:
+    """history.csv, path.csv, summary.json, VTU fields, PNG plots of a cohesive run."""
+
+    def __init__(self, out: str | Path, fields: bool, plots: bool):
+        self.out = Path(out)
+        self.out.mkdir(parents=True, exist_ok=True)
+        self.fields, self.plots = fields, plots
+        self._csv = None
+        self._writer = None
+        self._columns: list[str] | None = None
+        self._series: list[dict] = []
+
+    def row(self, row: dict) -> None:
+        from ..output import _fmt
+
+        if self._writer is None:
+            self._columns = list(row)
+            self._csv = open(self.out / "history.csv", "w", newline="")
+            self._writer = csv.DictWriter(self._csv, fieldnames=self._columns, extrasaction="ignore")
+            self._writer.writeheader()
+        self._writer.writerow({k: _fmt(row.get(k)) for k in self._columns})
+        self._csv.flush()
+
+    def path(self, cracks: list) -> None:
+        from ..output import write_path
+
+        write_path(self.out / "path.csv", cracks)
+
+    def field(self, step: int, model: CohesiveModel, u: np.ndarray) -> None:
+        if not self.fields:
+            return
+        import meshio
+
+        from ..fields import vertex_displacement
+        from ..output import _von_mises
+
+        folder = self.out / "fields"
+        folder.mkdir(exist_ok=True)
+        mesh = model.cmesh.mesh
+        disp = vertex_displacement(model.basis, u)
+        s = model.stress(u)
+        pts = np.c_[mesh.p.T, np.zeros(mesh.p.shape[1])]
+        cells = [("triangle", mesh.t.T)]
+        ntri = mesh.t.shape[1]
+        cd = {"damage": [np.zeros(ntri)], "opening": [np.zeros(ntri)]}
+        for _, ci in model.active:
+            # '+' face vertices of each segment: interleaved DOFs, scalar node = DOF // 2 (vertices first)
+            seg = (ci.dofs_plus[0, :2] // 2).T.astype(np.int64)
+            cells.append(("line", seg))
+            cd["damage"].append(ci.damage().max(axis=1))
+            dn, _ = ci.opening(u)
+            cd["opening"].append(dn.max(axis=1))
+        name = f"step_{step:04d}.vtu"
+        m = meshio.Mesh(pts, cells,
+                        point_data={"displacement": np.c_[disp.T, np.zeros(disp.shape[1])],
+                                    "stress_xx": s[0], "stress_yy": s[1], "stress_xy": s[2],
+                                    "von_mises": _von_mises(s, model.material)},
+                        cell_data=cd)
+        meshio.write(folder / name, m)
+        self._series.append({"name": f"fields/{name}", "time": step})
+        (self.out / "fields.vtu.series").write_text(
+            json.dumps({"file-series-version": "1.0", "files": self._series}, indent=1))
+
+    def finish(self, result: CohesiveResult) -> None:
+        from ..runfiles import write_summary
+
+        if self._csv is not None:
+            self._csv.close()
+        if result.paths:
+            self.path(result.paths)
+        summary = write_summary(self.out, result.summary())
+        if self.plots and result.history:
+            try:
+                plot_cohesive(self.out, result)
+            except Exception as exc:  # plots are a convenience: never lose the run for them
+                write_summary(self.out, {**summary, "plot_error": str(exc)})
+
+
+def plot_cohesive(out: Path, result: CohesiveResult) -> None:
+    """``force_displacement.png`` (with the problem's closed form if it has one), ``path.png``, ``energy.png``."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    d, F = result.column("displacement"), result.column("force")
+    fig, ax = plt.subplots(figsize=(6, 4.5))
+    ax.plot(d, F, "o-", ms=2.5, lw=1.2, label="crackkit (cohesive)")
+    ref = result.reference or {}
+    if "stiffness" in ref and "peak_force" in ref:
+        dd = np.linspace(0, max(d.max(), 1e-300), 200)
+        ax.plot(dd, ref["stiffness"] * dd, "k:", lw=1, label="corrected beam theory, initial")
+        if result.reference_curve is not None:
+            dp = np.linspace(ref.get("peak_opening", dd[1]), max(d.max(), ref.get("peak_opening", 0)), 100)
+            ax.plot(dp, np.asarray(result.reference_curve(dp)), "k--", lw=1, label="beam theory, propagation")
+    ax.set_xlabel("displacement")
+    ax.set_ylabel("force")
+    ax.set_title(f"{result.problem}: force vs displacement")
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(out / "force_displacement.png", dpi=150)
+    plt.close(fig)
+
+    fig, ax = plt.subplots(figsize=(6, 4.5))
+    for key, lab in (("W_ext", "W_ext"), ("U_S", "U_S"), ("U_G", "U_G"), ("U_coh", "U_coh")):
+        ax.plot(d, result.column(key), label=lab)
+    ax.set_xlabel("displacement")
+    ax.set_ylabel("energy")
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(out / "energy.png", dpi=150)
+    plt.close(fig)
+
+    if result.model is not None:
+        from ..output import path_title, plot_path
+
+        plot_path(out / "path.png", result.model.cmesh.mesh, result.paths,
+                  path_title(result.problem, "cohesive path", result.options.criterion if result.grows else None))
+
+
+# ---------------------------------------------------------------------------------
+class _Stop(Exception):
+    def __init__(self, reason: str):
+        self.reason = reason
+
+
+def _build_model(problem: Any, ccracks: list, law: Any, controls: dict) -> CohesiveModel:
+    cmesh = build_mesh(problem.domain(), [c.path for c in ccracks], **controls)
+    return CohesiveModel(cmesh, problem.material(), law, ccracks, problem.boundary_conditions(),
+                         thickness=float(getattr(problem, "thickness", 1.0)),
+                         viscosity=float(problem.params.get("viscosity", 0.0) or 0.0))
+
+
+def _check_kinematics(params: dict) -> None:
+    """The cohesive analysis runs a small-strain, displacement-based (P2) bulk: refuse what it cannot honour."""
+    from ..errors import ParameterError
+
+    if params.get("large_deformation"):
+        raise ParameterError("large_deformation", params["large_deformation"],
+                             "false: the cohesive analysis runs a small-strain bulk (finite strain with cohesive "
+                             "interfaces is not built yet)")
+    if params.get("formulation") == "mixed":
+        raise ParameterError("formulation", "mixed", "auto or displacement: the cohesive analysis runs a "
+                             "displacement-based P2 bulk (no mixed u-p yet)")
+
+
+def _law_stiffness(law: Any) -> float:
+    """Magnitude of a law's softening stiffness, ``sigma_max^2 / (2 G_c)`` (bilinear: ``sigma_max / delta_c``)."""
+    return float(law.sigma_max) ** 2 / (2.0 * float(law.Gc))
+
+
+def _solver(model: CohesiveModel, opts: CohesiveOptions, d0: float, memory: float = 0.0):
+    from ..solvers.nonlinear import NewtonOptions, NewtonSolver
+
+    no = NewtonOptions(max_iter=opts.max_iter, rtol=opts.rtol, etol=opts.etol, line_search=opts.line_search,
+                       backend=opts.solver, initial_increment=d0, max_increment=d0,
+                       min_increment=min(opts.min_increment * d0, d0), jumps=tuple(opts.jumps),
+                       cycle_iterations=opts.cycle_iterations, jump_iterations=30, predictor=opts.predictor,
+                       fallback_line_search="energy" if opts.line_search == "none" else "none")
+    s = NewtonSolver(model, model.fixed, model.fixed_values, model.f_ext, no)
+    s.force_memory = memory
+    return s
+
+
+def run_cohesive(problem: Any, *, out: str | Path | None = None, progress: Callable | None = None,
+                 **options: Any) -> CohesiveResult:
+    """Load a cohesive problem under displacement control, growing its cohesive paths.
+
+    Parameters
+    ----------
+    problem : Problem
+        A problem with ``cohesive_cracks()``, ``cohesive_law()``, ``domain()``,
+        ``boundary_conditions()``, ``mesh_controls()``, and optionally
+        ``thickness``, ``force_measure()``, ``displacement_measure(lam)``,
+        ``reference()``, parameters ``steps`` (load increments), ``da``,
+        ``insertions``, ``r_c``, ``viscosity``.
+    out : str or Path, optional
+        Folder for the files (history.csv, path.csv, summary.json, fields/, PNGs).
+    progress : callable, optional
+        ``progress(step, total, message)``.
+    **options
+        Run options (:class:`CohesiveOptions`); unknown ones are ignored. ``steps``
+        is the maximum number of insertions when a path grows, else it overrides the
+        number of load increments; ``criterion`` (default ``msed``) drives the
+        direction, ``criteria`` are recorded too; ``criterion_parameters`` go to
+        every criterion (``source`` defaults to ``"fields"``, ``r_c`` to the
+        problem's or ``6 h_cohesive``).
+
+    Returns
+    -------
+    CohesiveResult
+    """
+    from ..solvers.nonlinear import NonlinearSolverError
+
+    opts = CohesiveOptions.from_options(options)
+    t_start = time.perf_counter()
+    params = dict(problem.params)
+    _check_kinematics(params)
+    ccracks: list[CohesiveCrack] = list(problem.cohesive_cracks())
+    law = problem.cohesive_law()
+    controls = dict(problem.mesh_controls())
+    growing = any(c.grow_ends for c in ccracks)
+    n_inc = opts.increments or (opts.steps if (opts.steps and not growing) else int(params.get("steps", 50)))
+    max_insert = opts.steps if (growing and opts.steps is not None) else int(params.get("insertions", 10))
+    h_c = float(controls.get("h_crack") or controls.get("h_tip") or controls["h"])
+    da = opts.da if opts.da is not None else float(params.get("da") or 5.0 * h_c)
+    r_c = opts.r_c or (opts.criterion_parameters or {}).get("r_c") or params.get("r_c") or 6.0 * h_c
+    sif_radius = opts.sif_radius or params.get("sif_radius")
+    if sif_radius is None and hasattr(problem, "default_sif_radius"):
+        sif_radius = problem.default_sif_radius()
+    stab = opts.stabilization if opts.stabilization is not None else params.get("stabilization", 0.0)
+    opts = replace(opts, da=da, r_c=float(r_c), stabilization=number("stabilization", stab, ge=0.0))
+    crits = make_criteria(opts.criteria, opts.criterion_parameters, r_c=float(r_c), source=opts.source) \
+        if growing else {}
+    where, comp = problem.force_measure() if hasattr(problem, "force_measure") else (None, None)
+    measure = getattr(problem, "displacement_measure", lambda lam: lam)
+    reference = dict(problem.reference()) if hasattr(problem, "reference") else {}
+    result = CohesiveResult(problem.name, params, opts, law=getattr(law, "name", type(law).__name__),
+                            reference=reference)
+    writer = _Writer(out, opts.fields, opts.plots) if out is not None else None
+    field_every = opts.field_every or max(1, n_inc // 10)
+    result.reference_curve = getattr(problem, "propagation_force", None)
+    result.grows = growing
+
+    try:
+        model = _build_model(problem, ccracks, law, controls)
+    except GeometryError as exc:
+        raise GeometryError(f"{problem.name}: the cohesive model could not be meshed: {exc}") from None
+    d0 = 1.0 / n_inc
+    solver = _solver(model, opts, d0)
+    u = np.zeros(model.ndofs)
+    state = model.initial_state()
+    lam = 0.0
+    book = {"W_ext": 0.0, "U_visc": 0.0, "remesh": 0.0, "U_jump": 0.0, "jumps": 0, "stabilizations": 0}
+    R_prev = np.zeros(model.fixed.size)
+    crit_names = list(opts.criteria)
+    last_theta = {n: math.nan for n in crit_names}
+    last_K = (math.nan, math.nan)
+    inserted: list[str] = []
+    counters = {"step": 0, "increments": 0, "insertions": 0, "cutbacks": 0}
+    result.model, result.u, result.dofs = model, u, model.ndofs
+
+    def force_of(model: CohesiveModel, r_fixed: np.ndarray) -> float:
+        if where is None:
+            return float(np.linalg.norm(r_fixed))
+        dofs = model.dofs(where, comp)
+        pos = np.searchsorted(model.fixed, dofs)
+        ok = (pos < model.fixed.size) & (model.fixed[np.minimum(pos, model.fixed.size - 1)] == dofs)
+        return float(np.sum(r_fixed[pos[ok]]))
+
+    def row(event: str, model: CohesiveModel, u: np.ndarray, lam: float, r_fixed: np.ndarray,
+            iterations: int = 0) -> dict:
+        e = model.energies(u)
+        book["E_last"] = e["U_S"] + e["U_G"] + e["U_coh"]
+        W = book["W_ext"]
+        internal = e["U_S"] + e["U_G"] + e["U_coh"] + book["U_visc"] + book["U_jump"]
+        err = (W + book["remesh"] - internal) / W if abs(W) > 0 else 0.0
+        cm = crack_measures(model, 0)
+        tip = (math.nan, math.nan)
+        for i, c in enumerate(model.cracks):
+            if c.grow_ends:
+                pos, _ = c.path.tip(c.grow_ends[-1])
+                tip = (float(pos[0]), float(pos[1]))
+                break
+        else:
+            tip = (cm["front_x"], cm["front_y"])
+        r = {"step": counters["step"], "event": event, "lam": lam, "force": force_of(model, r_fixed),
+             "displacement": float(measure(lam)), "U_G": e["U_G"], "U_S": e["U_S"], "U_coh": e["U_coh"],
+             "U_visc": book["U_visc"], "U_jump": book["U_jump"], "W_ext": W, "remesh_energy": book["remesh"],
+             "energy_error": err, "jumps": book["jumps"], "stabilizations": book["stabilizations"],
+             "crack_length": cm["crack_length"], "cz_length": cm["cz_length"],
+             "broken_length": cm["broken_length"], "broken_dissipation": cm["broken_dissipation"],
+             "front_x": cm["front_x"], "front_y": cm["front_y"], "tip_x": tip[0], "tip_y": tip[1],
+             "theta_deg": math.degrees(last_theta.get(opts.criterion, math.nan)),
+             **{f"theta_{n}_deg": math.degrees(last_theta.get(n, math.nan)) for n in crit_names},
+             "K_I": last_K[0], "K_II": last_K[1], "inserted": ";".join(inserted) if event == "insertion" else "",
+             "iterations": iterations,
+             "cutbacks": counters["cutbacks"], "insertions": counters["insertions"], "dofs": model.ndofs}
+        result.history.append(r)
+        if writer is not None:
+            writer.row(r)
+        counters["step"] += 1
+        return r
+
+    def growing_ends(model: CohesiveModel) -> list[tuple[int, int]]:
+        return [(i, e) for i, c in enumerate(model.cracks) for e in c.grow_ends if model.interfaces[i] is not None]
+
+    row("start", model, u, lam, R_prev)
+    if writer is not None:
+        writer.path([c.path for c in model.cracks])
+        writer.field(0, model, u)
+
+    current = {"model": model, "solver": solver, "d": d0}
+
+    def on_converged(step) -> None:
+        m = current["model"]
+        du = step.u - step.u0
+        W0 = book["W_ext"]
+        if m.fixed.size:
+            book["W_ext"] += 0.5 * float((R_prev_holder[0] + step.reactions) @ du[m.fixed])
+        book["W_ext"] += 0.5 * (step.lam0 + step.lam1) * float(m.f_ext @ du)
+        book["U_visc"] += m.viscous_dissipation(step.u, step.u0, step.lam1 - step.lam0)
+        if getattr(step, "jump", False):
+            # energy released by the jump over a local limit point (what a dynamic analysis would dissipate)
+            before = sum(m.energies(step.u0).values()) if book.get("E_last") is None else book["E_last"]
+            after = sum(m.energies(step.u).values())
+            book["U_jump"] += (book["W_ext"] - W0) - (after - before)
+            book["jumps"] += 1
+        R_prev_holder[0] = step.reactions.copy()
+        counters["increments"] += 1
+        r = row("increment", m, step.u, step.lam1, step.reactions, step.iterations)
+        if writer is not None and (counters["increments"] % field_every == 0):
+            writer.field(r["step"], m, step.u)
+        if progress is not None:
+            progress(min(counters["increments"], n_inc), n_inc,
+                     f"lam={step.lam1:.4f} F={r['force']:.4g} a={r['crack_length']:.4g}")
+
+    R_prev_holder = [R_prev]
+
+    def accept(step):
+        m = current["model"]
+        worst = True
+        for i, e in growing_ends(m):
+            m_old = leading_criticality(m, i, e, m.committed_state())
+            m_new = leading_criticality(m, i, e, step.state, step.u)
+            if m_old < 1.0 and m_new > 1.0 + opts.event_tol and \
+                    abs(step.lam1 - step.lam0) > current["solver"].options.min_increment * 4:
+                f = float(np.clip((1.0 - m_old) / max(m_new - m_old, 1e-300), 0.1, 0.9))
+                worst = f if worst is True else min(worst, f)
+        return worst
+
+    def stop(step) -> bool:
+        m = current["model"]
+        return any(leading_criticality(m, i, e, m.committed_state(), step.u) >= 1.0 for i, e in growing_ends(m))
+
+    def insert(model: CohesiveModel, u: np.ndarray) -> tuple[CohesiveModel, np.ndarray, Any, float]:
+        """One round of insertions at the critical growing ends.
+
+        Returns the re-equilibrated model, its displacement and converged step, and the load parameter of
+        that equilibrium (lower than ``lam`` when the growth was unstable and ``backoff`` found one below).
+        """
+        nonlocal last_K
+        state = model.committed_state()
+        ends = [(i, e) for i, e in growing_ends(model) if leading_criticality(model, i, e, state, u) >= 1.0]
+        stress = model.stress(u)
+        new_cracks = list(model.cracks)
+        inserted.clear()
+        domain = problem.domain()
+        for i, e in ends:
+            tip = tip_state(model, u, i, e, stress=stress, sif_radius=sif_radius, sif_method=opts.sif_method)
+            thetas = {n: kink(c, tip) for n, c in crits.items()}
+            th = thetas[opts.criterion]
+            if not math.isfinite(th):
+                raise _Stop(f"the criterion {opts.criterion!r} gave no direction at the tip of crack {i} "
+                            f"(end {e})")
+            last_theta.update(thetas)
+            last_K = (tip.K_I, tip.K_II)
+            result.kinks.append({"step": counters["step"], "lam": lam, "crack": i, "end": e,
+                                 "x": tip.position[0], "y": tip.position[1],
+                                 "direction_deg": math.degrees(tip.direction), "theta_deg": math.degrees(th),
+                                 **{f"theta_{n}_deg": math.degrees(v) for n, v in thetas.items()},
+                                 "K_I": tip.K_I, "K_II": tip.K_II})
+            inserted.append(f"{i}:{e}")
+            phi = tip.direction + th
+            grown = new_cracks[i].extended(e, da, phi)
+            pos, _ = grown.path.tip(e)
+            if not domain.contains(pos[None])[0] or float(domain.distance_to_boundary(pos[None])[0]) < 0.5 * da:
+                name, _ = domain.nearest_boundary(pos)
+                raise _Stop(f"the cohesive tip reached the boundary {name!r}")
+            new_cracks[i] = grown
+        try:
+            new = _build_model(problem, new_cracks, law, controls)
+        except GeometryError as exc:
+            raise _Stop(f"the grown geometry could not be meshed: {exc}")
+        u_new = interpolate_displacement(model.basis, u, new.basis)
+        hist = transfer_history(model, new)
+        E_before = sum(model.energies(u).values())
+        s = _solver(new, opts, current["d"], current["solver"].force_memory)
+        st = s.solve(u_new, hist, lam, lam)
+        if not st.converged:  # the other Newton (with / without line search), then more iterations
+            st = s._with(line_search=s.options.fallback_line_search or "energy").solve(u_new, hist, lam, lam)
+        if not st.converged:
+            st = s._with(line_search="none", max_iter=s.options.jump_iterations).solve(u_new, hist, lam, lam)
+        lam_eq = lam
+        if not st.converged and opts.backoff:
+            # unstable growth (a snap-back under displacement control): no equilibrium at this load with the
+            # longer crack; look for one at a lower load, as a path-following method would
+            for k in (0.25, 0.5, 1.0, 2.0):
+                lower = max(lam - k * d0, 0.0)
+                st = s._with(line_search="none", max_iter=s.options.jump_iterations).solve(u_new, hist, lam, lower)
+                if st.converged:
+                    lam_eq = lower
+                    break
+                if lower == 0.0:
+                    break
+        if not st.converged:
+            raise _Stop(f"equilibrium could not be restored after inserting a cohesive segment at load "
+                        f"parameter {lam:.6g} (the growth is unstable at this load: past the peak under "
+                        f"displacement control): {st.reason}: {st.message}")
+        new.commit(st.state)
+        E_after = sum(new.energies(st.u).values())
+        if lam_eq != lam:
+            # the work of the reactions while the load drops (at the new equilibrium's reactions) and the energy
+            # released by the unstable growth (what a dynamic analysis would dissipate), booked like a jump
+            w = float(st.reactions @ ((lam_eq - lam) * s.fixed_values)) + \
+                0.5 * (lam + lam_eq) * float(new.f_ext @ (st.u - u_new))
+            book["W_ext"] += w
+            book["U_jump"] += w - (E_after - E_before)
+            book["jumps"] += 1
+            result.notes.append(f"unstable growth at load parameter {lam:.6g}: equilibrium after the insertion "
+                                f"found at {lam_eq:.6g} (a snap-back; the energy released, "
+                                f"{w - (E_after - E_before):.4g}, is booked as U_jump)")
+        else:
+            book["remesh"] += E_after - E_before
+        current["solver"] = s
+        R_prev_holder[0] = st.reactions.copy()
+        counters["insertions"] += 1
+        result.paths = [c.path for c in new.cracks]
+        return new, st.u, st, lam_eq
+
+    try:
+        base_viscosity = model.viscosity
+        stabilized_until: float | None = None
+        strength = 0.0
+        while lam < 1.0 - 1e-12:
+            target = 1.0 if stabilized_until is None else min(1.0, stabilized_until)
+            try:
+                run = current["solver"].run(u, model.committed_state(), target, lam_start=lam,
+                                            increment=current["d"], on_converged=on_converged,
+                                            accept=accept if growing else None,
+                                            stop=stop if growing else None, commit=model.commit)
+            except NonlinearSolverError as exc:
+                part = getattr(exc, "result", None)
+                if part is not None:
+                    counters["cutbacks"] += part.cutbacks
+                    u, lam = part.u, part.lam
+                    result.u = u
+                if exc.reason == "min-increment" and opts.stabilization > 0.0 and strength < 64.0 * opts.stabilization:
+                    # a local limit point: stabilise the next increments with a small viscosity (counted in U_visc)
+                    strength = opts.stabilization if stabilized_until is None else 4.0 * strength
+                    eta = strength * _law_stiffness(law) * d0
+                    model.set_viscosity(base_viscosity + eta)
+                    stabilized_until = lam + opts.stabilization_span * d0
+                    current["d"] = 0.25 * d0
+                    book["stabilizations"] += 1
+                    result.notes.append(f"local limit point at load parameter {lam:.6g}: viscous stabilisation "
+                                        f"eta = {eta:.3g} for the next {opts.stabilization_span:g} increment(s) "
+                                        "(its dissipation is counted in U_visc)")
+                    continue
+                hint = (" (a limit point: with displacement control this is a snap-back, unstable growth; "
+                        "a viscous regularisation (viscosity > 0, or a larger stabilization) can follow it, "
+                        "and finer cohesive elements make it smaller)") if exc.reason == "min-increment" else ""
+                raise _Stop(f"the Newton solver failed: {exc}{hint}")
+            counters["cutbacks"] += run.cutbacks
+            u, lam = run.u, run.lam
+            if run.steps:
+                current["d"] = max(min(d0, abs(run.steps[-1].lam1 - run.steps[-1].lam0) * 1.5),
+                                   current["solver"].options.min_increment)
+            result.u = u
+            if stabilized_until is not None and lam >= stabilized_until - 1e-12:
+                model.set_viscosity(base_viscosity)
+                stabilized_until, strength = None, 0.0
+            if not run.stopped:
+                continue
+            # insertions at this load while leading points are critical
+            for _ in range(opts.max_insertions_per_load):
+                if counters["insertions"] >= max_insert:
+                    raise _Stop(f"maximum number of insertions reached ({max_insert})")
+                model, u, st, lam = insert(model, u)
+                current["model"] = model
+                result.model, result.u, result.dofs = model, u, model.ndofs
+                r = row("insertion", model, u, lam, st.reactions, st.iterations)
+                if writer is not None:
+                    writer.path([c.path for c in model.cracks])
+                    writer.field(r["step"], model, u)
+                if progress is not None:
+                    progress(counters["insertions"], max_insert,
+                             f"insertion {counters['insertions']}: theta={r['theta_deg']:.2f} deg at lam={lam:.4f}")
+                still = [(i, e) for i, e in growing_ends(model)
+                         if leading_criticality(model, i, e, model.committed_state(), u) >= 1.0]
+                if not still:
+                    break
+            else:
+                raise _Stop(f"{opts.max_insertions_per_load} insertions at a fixed load: unstable growth "
+                            "(raise max_insertions_per_load to follow it)")
+        result.stop_reason = "final load reached"
+    except _Stop as stop_:
+        result.stop_reason = stop_.reason
+    except BaseException as exc:  # an error or Ctrl-C: keep the steps done, say why and where in summary.json
+        from ..runfiles import stop_reason
+
+        result.stop_reason = stop_reason(exc, f"step {counters['step']}")
+        result.insertions, result.increments = counters["insertions"], counters["increments"]
+        result.cutbacks = counters["cutbacks"]
+        result.wall_time = time.perf_counter() - t_start
+        if writer is not None:
+            writer.finish(result)
+        raise
+    result.paths = [c.path for c in current["model"].cracks]
+    result.insertions = counters["insertions"]
+    result.increments = counters["increments"]
+    result.cutbacks = counters["cutbacks"]
+    result.wall_time = time.perf_counter() - t_start
+    result.out = None if out is None else str(out)
+    if writer is not None:
+        if result.history and (result.history[-1]["step"] % field_every != 0):
+            writer.field(result.history[-1]["step"], current["model"], result.u)
+        writer.finish(result)
+    return result
+
+
+@register_analysis("cohesive")
+def cohesive_analysis(problem: Any, *, out: Any = None, progress: Callable | None = None, **options: Any):
+    """``crackkit run`` entry point of problems with ``analysis = "cohesive"``."""
+    return run_cohesive(problem, out=out, progress=progress, **options)

@@ -1,0 +1,908 @@
+"""Cohesive crack growth by insertion in bodies in frictional contact (``analysis = "contact-growth"``).
+
+The counterpart of :func:`crackkit.cohesive.analysis.run_cohesive` for
+contact setups (a tool pushed into a cracked body: the needle in gelatine,
+its verification version the wedge of
+:class:`crackkit.problems.wedge_growth.WedgeGrowth`). A problem provides
+
+``growing_cracks()``
+    the initial :class:`~crackkit.cohesive.model.CohesiveCrack` objects of one
+    body (path, traction-free part, ``grow_ends``); crack ``k`` is the body's
+    cohesive interface ``k`` (``CohesiveSpec(crack=k)``);
+``contact_setup(cracks)``
+    the :class:`~crackkit.contact.solver.ContactSetup` (bodies, pairs, rigid
+    surfaces, schedule in pseudo-time ``t``) built for the given crack paths;
+
+and optionally ``growing_body`` (the body's name; default the first body with
+cohesive interfaces), ``domain()`` (to stop at the boundary),
+``contact_force(model)`` and ``contact_displacement(t)`` (a force measure and
+its displacement: the push on the tool and its penetration),
+``broken_length(body)``, ``contact_summary(result)``.
+
+The loop
+--------
+1. The pseudo-time advances with :func:`crackkit.contact.solver.newton`
+   (secant predictor, cut-back on failure down to ``dt_min``, stick-slip and
+   first-touch event control as in :func:`~crackkit.contact.solver.solve`).
+2. After each converged step the **leading cohesive point** of every growing
+   end (the interface point nearest to the cohesive tip that can open) is
+   checked with :func:`crackkit.cohesive.insertion.criticality`; a step that
+   overshoots damage onset by more than ``event_tol`` is redone with a
+   smaller increment (linear estimate of the onset), so insertion happens
+   at the onset.
+3. At onset the criterion reads ``K_I``, ``K_II`` at the cohesive tip
+   from a least-squares fit of Williams' expansion (orders -3..7, both
+   modes, :func:`crackkit.tipfit.fit_williams`) to the body's displacements
+   in an annulus ``r_in <= r <= r_out`` (``sif_method="fit"``, the default;
+   criteria created with ``source="k"``). :func:`fit_radii`: ``r_in =
+   max(2 l_load, 3 h_tip)`` (``l_load``: the loaded, not fully broken,
+   cohesive length behind the tip, :func:`loaded_length`), ``r_out = 4
+   r_in``, capped at 0.9 times the distance to the nearest boundary (the
+   series' radius of convergence; on the wedge the slot bottom at the crack
+   mouth) and 0.9 times the distance to the nearest active contact point of
+   the body (:func:`contact_distance`: faces the tool loads are not
+   traction-free), then ``r_in <= r_out / 2``. An interaction integral is not
+   used: it is not valid when the tool loads the crack faces (the needle
+   does); the fit only needs traction-free faces in the annulus.
+   ``sif_method="none"`` gives the former behaviour: no K, the criteria read
+   the FE stress at ``r_c`` (a :class:`~crackkit.fields.FESampler`,
+   ``source="fields"``). The fit's annulus, K and T are recorded with each
+   kink (``fit_*``).
+
+   Measured on :class:`~crackkit.problems.wedge_growth.WedgeGrowth` (P1,
+   1.8-2.6k dofs, MTS; ``tests/test_contact_growth.py``): symmetric wedge,
+   annulus (0.1, 0.36) at the first insertion (``r_out`` set by the mouth at
+   0.40; nearest contact point 0.60), (0.075, 0.30) later: kinks +0.13,
+   -0.37, +0.41, -0.38, +0.52 deg over 5 insertions, ``|K_II / K_I| <=
+   4.5e-3``, lateral drift of the path <= 1.4e-4 (0.006 h_c) -- with the
+   field criteria (``"none"``) +9.3, -26.9, +48.7, -69.6 deg (zigzag).
+   Tilt +5 / -5 deg: first kink +2.93 / -2.68 deg (fields +2.27 / -2.51),
+   ``K_II`` of the predicted sign, the next kinks -0.25, -1.04 / +0.12,
+   +0.11 deg. First-kink sensitivity to the annulus (symmetric / +5 deg):
+   (0.1, 0.3) +0.15 / +2.98, (0.15, 0.3) +0.20 / +2.97, (0.2, 0.36) +0.17 /
+   +2.99; (0.1, 0.2), 121 points, -0.79 / +2.13; (0.2, 0.6), across the
+   mouth, K_I 13% low, T 1.64 against 0.39, misfit 10 times larger.
+4. The path is extended by ``da`` in the chosen direction, the problem builds
+   the setup on a new mesh, and the state is carried over: the body's
+   displacement by side-aware interpolation
+   (:func:`crackkit.cohesive.transfer.interpolate_displacement`; bodies whose
+   mesh did not change are copied), the cohesive history by arc length
+   (never decreasing; new segments virgin), the friction history of every
+   pair: the **accumulated dissipation is kept**, and the slip anchors (and
+   accumulated slip, last traction) are **moved by nearest point** (reference
+   positions of the history points) when the pair's master surface is
+   unchanged (a rigid tool, an unchanged body); when the master itself was
+   remeshed they are **re-initialised** (the next contact sets them).
+5. Equilibrium is restored at the same ``t``; without one (unstable growth:
+   a snap-back under displacement control) it is looked for at lower ``t``
+   (``t - k dt0``, ``k = 1/4, 1/2, 1``; ``backoff``). The change of the
+   stored-plus-dissipated energy by the transfer at fixed ``t`` is booked as
+   ``remesh_energy``; after a back-off the energy released is booked as
+   ``U_jump`` (as in the cohesive analysis). While the new leading point is
+   critical, more segments are inserted at that ``t``.
+
+Energy bookkeeping at every converged step (the lines of
+:func:`~crackkit.contact.solver.solve`, copied, see :class:`_Stepper`):
+``energy_error = (W_ext + remesh_energy - U_S - U_coh - U_G - U_f - U_jump) / W_ext``.
+Measured (symmetric wedge, fit): ``|energy_error| <= 7.2e-4`` at every
+step. The energy booked at the transfers is not small: ``remesh_energy /
+W_ext`` = -3.5% after 3 insertions, -6.4% after 4, -8.2% after 5 (the field
+criteria: -3.5% after 3, -4.0% after 5 on their zigzag path). The fit shows
+why: at the insertions ``K_I^2 / E' = 1.41, 3.3, 3.0, 3.3, 3.0 G_c`` -- the
+leading point reaches onset late (probably: the zone cannot extend past the
+cohesive tip), the inserted segment releases the surplus at fixed ``t`` (two
+insertions at one ``t`` twice), and what the new segments do not dissipate
+is the transfer term (-4.5e-3 and -4.6e-3 at the first of a pair, 3.6
+``G_c da``). Dissipation slope ``dU_G / dL_broken`` (first to last
+insertion row): 0.949 ``G_c`` over 3 insertions, 0.955 over 5 (least
+squares over the rows from the first insertion 0.950 / 0.960); not within
+3%, so not tested (the field criteria: 0.97 and 1.21).
+
+Files in ``out``: ``history.csv`` (one row per converged step, ``event =
+step``, and per insertion, ``event = insertion``), ``summary.json``,
+``path.csv``, ``path.png`` and, when the problem defines a force measure,
+``force_penetration.png``.
+"""
+from __future__ import annotations
+
+import csv
+import math
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Callable, Sequence
+
+import numpy as np
+
+from .base import register_analysis
+from ..errors import GeometryError, ParameterError
+from ..validate import boolean, integer, number
+from ..contact.solver import ContactModel, newton
+
+__all__ = ["ContactGrowthResult", "grow_contact", "leading_criticality", "tip_state", "fit_radii",
+           "loaded_length", "contact_distance"]
+
+
+# ---------------------------------------------------------------------------------
+# the state at the cohesive tip of a contact body
+# ---------------------------------------------------------------------------------
+def _linear_material(material: Any) -> Any:
+    return material.linearized() if hasattr(material, "linearized") else material
+
+
+def _vector_basis(body: Any) -> Any:
+    """An ``ElementVector`` basis on the body's mesh with the body's numbering (dof ``2 s + c``)."""
+    import skfem
+
+    elem = {"P1": skfem.ElementTriP1, "P2": skfem.ElementTriP2}[body.element]
+    return skfem.Basis(body.skmesh, skfem.ElementVector(elem()))
+
+
+def _leading_index(ci: Any, end: int) -> int | None:
+    """Flat index of the leading point of interface ``ci`` at path end ``end`` (None if none can open)."""
+    path = np.asarray(ci.path, float)
+    s = ci.interface.quadrature_arclength(path.T).ravel()
+    length = float(np.sum(np.linalg.norm(np.diff(path, axis=0), axis=1)))
+    seg = float(np.min(ci.interface.segment_lengths()))
+    tol = max(1e-9 * max(length, 1.0), 1e-6 * seg)
+    ok = s < length - tol if end == -1 else s > tol
+    if not np.any(ok):
+        return None
+    cand = np.flatnonzero(ok)
+    return int(cand[np.argmax(s[cand])] if end == -1 else cand[np.argmin(s[cand])])
+
+
+def leading_criticality(ci: Any, end: int, trial: bool = False) -> float:
+    """Criticality (< 1 intact, 1 onset, 2 broken) of the leading point of a :class:`BodyCohesive`.
+
+    Parameters
+    ----------
+    ci : BodyCohesive
+        A body's cohesive interface (with its path).
+    end : int
+        Path end (0 or -1).
+    trial : bool
+        Read the trial history of the last assembly instead of the committed one.
+    """
+    from ..cohesive.insertion import criticality
+
+    k = _leading_index(ci, end)
+    if k is None:
+        return 0.0
+    st = ci.trial if trial else ci.interface.state
+    return float(criticality(ci.law, {key: np.asarray(v).ravel()[k] for key, v in st.items()}))
+
+
+def loaded_length(ci: Any, end: int) -> float:
+    """Arc length of the loaded part of interface ``ci``'s faces behind its cohesive tip at path end ``end``.
+
+    From the farthest cohesive point that is not fully broken (committed
+    history) to the tip: the broken part and the traction-free part carry no
+    traction. The whole cohesive length when nothing is broken.
+    """
+    path = np.asarray(ci.path, float)
+    prof = ci.profile()
+    s, broken = prof["s"], prof["broken"]
+    length = float(np.sum(np.linalg.norm(np.diff(path, axis=0), axis=1)))
+    live = ~broken
+    if not np.any(live):
+        return 0.0
+    if end == -1:
+        return float(length - np.min(s[live]))
+    return float(np.max(s[live]))
+
+
+def contact_distance(model: ContactModel, body_index: int, pos: Any) -> float:
+    """Distance from ``pos`` to the nearest active contact point (``p > 0``, last evaluation) on body ``body_index``.
+
+    Points of every pair whose slave or master is the body (current
+    positions of the slave points); ``inf`` without an active point.
+    """
+    x0 = np.asarray(pos, float)
+    d = math.inf
+    for pr in model.pairs:
+        if body_index not in (pr.slave.owner, pr.master.owner):
+            continue
+        pts = pr.last
+        if pts is None or len(pts.p) == 0:
+            continue
+        act = np.asarray(pts.p) > 0
+        if np.any(act):
+            d = min(d, float(np.min(np.linalg.norm(np.asarray(pts.x)[act] - x0, axis=1))))
+    return d
+
+
+def fit_radii(l_load: float, h_tip: float, *, d_boundary: float = math.inf, d_contact: float = math.inf,
+              radii: tuple[float, float] | None = None) -> tuple[float, float]:
+    """Annulus ``(r_in, r_out)`` of the Williams fit at a cohesive tip of a contact body.
+
+    ``r_in = max(2 l_load, 3 h_tip)`` (beyond the loaded faces, the process
+    zone), ``r_out = 4 r_in``, then ``r_out`` capped at ``0.9 d_boundary``
+    (the radius of convergence of the series: the nearest boundary other
+    than the crack's own faces, on the wedge the slot bottom at the mouth)
+    and at ``0.9 d_contact`` (the nearest active contact point on the body:
+    faces loaded by the tool are not traction-free), and ``r_in`` at
+    ``r_out / 2``.
+    """
+    if radii is not None:
+        r_in, r_out = (float(r) for r in radii)
+        return r_in, r_out
+    r_in = max(2.0 * float(l_load), 3.0 * float(h_tip))
+    r_out = min(4.0 * r_in, 0.9 * d_boundary, 0.9 * d_contact)
+    return min(r_in, 0.5 * r_out), r_out
+
+
+def tip_state(body: Any, u_body: np.ndarray, path: Any, end: int, *, stress: np.ndarray | None = None,
+              sif_method: str = "none", radii: tuple[float, float] | None = None, ci: Any = None,
+              d_boundary: float = math.inf, d_contact: float = math.inf, h_tip: float | None = None,
+              info: dict | None = None) -> Any:
+    """The :class:`~crackkit.tip.TipState` at the cohesive tip ``path.tip(end)``.
+
+    Always with an :class:`~crackkit.fields.FESampler` of the FE stress (for
+    criteria with ``source="fields"``). ``sif_method="none"``: ``K_I = K_II =
+    0`` (only field criteria can use the state). ``sif_method="fit"``:
+    ``K_I``, ``K_II`` from :func:`crackkit.tipfit.fit_williams` on the
+    displacements in the annulus :func:`fit_radii` (``radii``, or from the
+    :func:`loaded_length` of the interface ``ci``, the element size
+    ``h_tip`` and the distances ``d_boundary``, ``d_contact``); ``info``
+    (a dict) receives ``r_in``, ``r_out``, ``l_load``, ``T``, ``residual``,
+    ``points`` of the fit. A failed fit raises.
+    """
+    from ..errors import ParameterError
+    from ..fields import FESampler, nodal_stress
+    from ..tip import TipState
+
+    if sif_method not in ("none", "fit"):
+        raise ParameterError("sif_method", sif_method, "none or fit")
+    mat = _linear_material(body.material)
+    basis = None
+    if stress is None:
+        basis = _vector_basis(body)
+        stress = nodal_stress(basis, u_body[:body.model.n_u], mat)
+    pos, direction = path.tip(end)
+    sampler = FESampler(body.skmesh, stress, pos, direction)
+    K_I = K_II = 0.0
+    if sif_method == "fit":
+        from ..tipfit import fit_williams
+
+        l_load = loaded_length(ci, end) if ci is not None else float("nan")
+        if radii is None:
+            if ci is None or h_tip is None:
+                raise ParameterError("radii", None, "(r_in, r_out), or the interface ci and h_tip")
+        r_in, r_out = fit_radii(l_load, h_tip or 0.0, d_boundary=d_boundary, d_contact=d_contact, radii=radii)
+        f = fit_williams(basis or _vector_basis(body), u_body[:body.model.n_u], mat, pos, direction,
+                         np.asarray(path.points, float), r_in=r_in, r_out=r_out, end=end)
+        K_I, K_II = f.K_I, f.K_II
+        if info is not None:
+            info.update(r_in=r_in, r_out=r_out, l_load=l_load, T=f.T, residual=f.residual, points=f.points,
+                        d_boundary=d_boundary, d_contact=d_contact)
+    return TipState(float(K_I), float(K_II), mat, None, (float(pos[0]), float(pos[1])), float(direction), sampler)
+
+
+# ---------------------------------------------------------------------------------
+# stepping with the energy bookkeeping of contact.solver.solve
+# ---------------------------------------------------------------------------------
+def _energies(model: ContactModel, x: np.ndarray) -> dict:
+    """``U_el`` (bulk + penalty, at the last evaluated contact points), ``U_coh``, ``U_G``, ``U_f`` (committed)."""
+    mb = model.mb
+    return {"U_el": mb.energy(x) + model.stored_energy(), "U_coh": mb.cohesive_energy(x),
+            "U_G": mb.cohesive_dissipation(), "U_f": float(sum(pr.dissipation for pr in model.pairs))}
+
+
+class _Stepper:
+    """One model's time stepping and work integral.
+
+    The lines of :func:`crackkit.contact.solver.solve` that compute ``W_ext``
+    (trapezoidal: reactions times prescribed increments, dead loads, forces of
+    moving rigid surfaces), commit friction and cohesive history and evaluate
+    the energies are copied here rather than shared: ``solve`` is being
+    finished by another engineer (its seating sub-steps are not needed here),
+    and factoring them out of it is a change to make once both have settled.
+    The work ``W`` and the reference energy ``U0`` (all stored and dissipated
+    energy at ``t = 0``) survive remeshing; :meth:`restart` re-reads the
+    state of a new model.
+    """
+
+    def __init__(self, model: ContactModel, x: np.ndarray, t: float, *, max_iter: int, rtol: float, backend: str):
+        self.max_iter, self.rtol, self.backend = max_iter, rtol, backend
+        self.W = 0.0
+        self.restart(model, x, t)
+        e = _energies(model, x)
+        self.U0 = e["U_el"] + e["U_coh"] + e["U_G"]
+
+    def restart(self, model: ContactModel, x: np.ndarray, t: float) -> None:
+        mb = model.mb
+        self.model = model
+        fixed, _ = mb.fixed(t)
+        r, _, _ = model.residual(x, t, tangent=False)
+        self.state = {"t": t, "x": x, "r_int": r, "f": mb.f_ext(t), "fixed": fixed,
+                      "rig": model.rigid_forces(), "off": model.rigid_offsets(t)}
+        self.forces = {pr.name: pr.forces() for pr in model.pairs}
+
+    def attempt(self, t_new: float, predictor: bool = True):
+        """Newton to ``t_new`` (secant guess first). ``(ok, x, iterations, message, snapshot)``."""
+        m, st = self.model, self.state
+        snap = m.snapshot()
+        guess = None
+        if predictor and "x_prev" in st and st["t"] > st["t_prev"]:
+            guess = st["x"] + (t_new - st["t"]) / (st["t"] - st["t_prev"]) * (st["x"] - st["x_prev"])
+        ok, x, its, _, why = newton(m, st["x"], t_new, max_iter=self.max_iter, rtol=self.rtol,
+                                    backend=self.backend, guess=guess)
+        if not ok and guess is not None:
+            m.restore(snap)
+            ok, x, its, _, why = newton(m, st["x"], t_new, max_iter=self.max_iter, rtol=self.rtol,
+                                        backend=self.backend)
+        if ok:  # the trial histories and contact points of the converged state
+            self.r_new, _, _ = m.residual(x, t_new, tangent=False)
+        return ok, x, its, why, snap
+
+    def accept(self, x_new: np.ndarray, t_new: float) -> dict:
+        """Book the work of the step to ``x_new``, commit the histories; the energies of the new state."""
+        m, st, mb = self.model, self.state, self.model.mb
+        r_int = self.r_new
+        fixed, _ = mb.fixed(t_new)
+        f_new = mb.f_ext(t_new)
+        dx = x_new - st["x"]
+        both = np.intersect1d(fixed, st["fixed"])
+        W = self.W + 0.5 * float((r_int[both] + st["r_int"][both]) @ dx[both])
+        W += 0.5 * float((f_new + st["f"]) @ dx)
+        rig, off = m.rigid_forces(), m.rigid_offsets(t_new)
+        for a, b, o1, o0 in zip(rig, st["rig"], off, st["off"]):
+            W += 0.5 * float((a + b) @ (o1 - o0))
+        e = self.commit(x_new, t_new)
+        self.W = W
+        self.forces = {pr.name: pr.forces() for pr in m.pairs}
+        self.state = {"t": t_new, "x": x_new, "r_int": r_int, "f": f_new, "fixed": fixed, "rig": rig, "off": off,
+                      "x_prev": st["x"], "t_prev": st["t"]}
+        return e
+
+    def commit(self, x: np.ndarray, t: float) -> dict:
+        """Commit friction (dissipation, anchors) and cohesive history at the evaluated state ``x``."""
+        m, mb = self.model, self.model.mb
+        U_el = mb.energy(x) + m.stored_energy()
+        off = m.rigid_offsets(t)
+        for pr in m.pairs:
+            pr.commit(mb.displacement(x), off[-1 - pr.master.owner] if pr.master.owner < 0 else None)
+        for _, ci in mb.interfaces:
+            ci.commit()
+        e = _energies(m, x)
+        e["U_el"] = U_el
+        e["U_S"] = U_el - self.U0
+        return e
+
+
+# ---------------------------------------------------------------------------------
+# transfer to a rebuilt setup
+# ---------------------------------------------------------------------------------
+def _same_mesh(a: Any, b: Any) -> bool:
+    return a.p.shape == b.p.shape and a.t.shape == b.t.shape and np.array_equal(a.t, b.t) and np.allclose(a.p, b.p)
+
+
+def _same_surface(a: Any, b: Any) -> bool:
+    return a.owner == b.owner and a.X.shape == b.X.shape and np.allclose(a.X, b.X)
+
+
+def transfer_state(old: ContactModel, new: ContactModel, x_old: np.ndarray) -> tuple[np.ndarray, dict]:
+    """Carry displacement, cohesive and friction history from ``old`` to ``new`` (bodies matched by name).
+
+    Returns the new dof vector (pressure dofs of mixed bodies start at zero)
+    and what was done per pair (``"moved"`` or ``"reset"`` anchors).
+    """
+    from ..cohesive.transfer import interpolate_displacement
+
+    x_new = np.zeros(new.mb.ndofs)
+    for j, nb in enumerate(new.mb.bodies):
+        i = old.mb.index(nb.name)
+        ob = old.mb.bodies[i]
+        xo = x_old[old.mb.offsets[i]:old.mb.offsets[i + 1]]
+        lo = new.mb.offsets[j]
+        if _same_mesh(ob.skmesh, nb.skmesh) and ob.element == nb.element and ob.model.ndofs == nb.model.ndofs:
+            x_new[lo:lo + nb.model.ndofs] = xo
+        else:
+            x_new[lo:lo + nb.model.n_u] = interpolate_displacement(_vector_basis(ob), xo[:ob.model.n_u],
+                                                                   _vector_basis(nb))
+        for k, ci in enumerate(nb.interfaces):
+            if k < len(ob.interfaces):
+                path = None if ci.path is None else ci.path.T
+                ci.restore(ci.interface.transfer_state_from(ob.interfaces[k].interface, path=path))
+    done = {}
+    for op, np_ in zip(old.pairs, new.pairs):
+        if op.name != np_.name:
+            raise ParameterError("pairs", np_.name, f"the same pairs in the same order after remeshing "
+                                 f"(was {op.name!r})")
+        new_slave = np_.slave
+        np_.slave, np_.history = op.slave, op.history
+        if _same_surface(op.master, np_.master):
+            np_.rebuild(new_slave, None)  # anchors on the unchanged master, moved by nearest point
+            done[np_.name] = "moved"
+        else:
+            np_.slave = new_slave
+            np_.reset()
+            done[np_.name] = "reset"
+        np_.dissipation = op.dissipation
+    return x_new, done
+
+
+# ---------------------------------------------------------------------------------
+@dataclass
+class ContactGrowthResult:
+    """What :func:`grow_contact` produced (also written to files when ``out`` was given)."""
+
+    problem: str
+    parameters: dict
+    criterion: str
+    criteria: tuple
+    da: float
+    r_c: float
+    sif_method: str = "fit"
+    history: list = field(default_factory=list)
+    kinks: list = field(default_factory=list)
+    paths: list = field(default_factory=list)
+    stop_reason: str = ""
+    insertions: int = 0
+    steps: int = 0
+    cutbacks: int = 0
+    wall_time: float = 0.0
+    model: ContactModel | None = None
+    x: np.ndarray | None = None
+    out: str | None = None
+    notes: list = field(default_factory=list)
+    friction_transfer: str = ""
+    extra: dict = field(default_factory=dict)
+
+    def column(self, key: str, event: str | None = None) -> np.ndarray:
+        """One column of the history (rows of one ``event`` only, if given)."""
+        return np.array([r.get(key, np.nan) for r in self.history if event is None or r["event"] == event], float)
+
+    def summary(self) -> dict:
+        from .._version import __version__
+
+        err = self.column("energy_error")
+        last = self.history[-1] if self.history else {}
+        F = self.column("force")
+        k = int(np.nanargmax(F)) if F.size and np.isfinite(F).any() else None
+        return {"problem": self.problem, "analysis": "contact-growth", "parameters": self.parameters,
+                "criterion": self.criterion, "criteria": list(self.criteria), "da": self.da, "r_c": self.r_c,
+                "sif_method": self.sif_method,
+                "steps": self.steps, "insertions": self.insertions, "cutbacks": self.cutbacks,
+                "stop_reason": self.stop_reason, "wall_time": self.wall_time, "crackkit_version": __version__,
+                "max_energy_error": float(np.nanmax(np.abs(err[1:]))) if err.size > 1 else 0.0,
+                "W_ext": last.get("W_ext"), "U_S": last.get("U_S"), "U_coh": last.get("U_coh"),
+                "U_G": last.get("U_G"), "U_f": last.get("U_f"), "remesh_energy": last.get("remesh_energy"),
+                "U_jump": last.get("U_jump"),
+                "peak_force": None if k is None else float(F[k]),
+                "final_crack_length": last.get("crack_length"), "final_broken_length": last.get("broken_length"),
+                "kinks": self.kinks, "notes": self.notes, "friction_transfer": self.friction_transfer,
+                "final_path": [c.points.tolist() for c in self.paths], **self.extra}
+
+
+class _Stop(Exception):
+    def __init__(self, reason: str):
+        self.reason = reason
+
+
+def _options(criterion, criteria, criterion_parameters, da, insertions, options) -> dict:
+    from ..registry import installed_components as components
+
+    if isinstance(criteria, str):
+        criteria = tuple(c for c in criteria.split(",") if c)
+    comps = components()
+    for c in (criterion, *criteria):
+        comps.criteria.get(c)  # ParameterError naming the registered ones
+    if criterion_parameters is not None and not isinstance(criterion_parameters, dict):
+        raise ParameterError("criterion_parameters", criterion_parameters, "a dict of criterion parameters")
+    return {"criteria": tuple(dict.fromkeys((criterion, *criteria))),
+            "da": None if da is None else number("da", da, gt=0.0),
+            "insertions": None if insertions is None else integer("insertions", insertions, ge=0)}
+
+
+def grow_contact(problem: Any, *, out: str | Path | None = None, progress: Callable | None = None,
+                 criterion: str = "msed", criteria: Sequence[str] | str = (),
+                 criterion_parameters: dict | None = None, da: float | None = None, insertions: int | None = None,
+                 r_c: float | None = None, steps: int | None = None, max_iter: int = 30, rtol: float = 1e-8,
+                 backend: str = "auto", event_tol: float = 0.05, event_fraction: float | None = 0.25,
+                 backoff: bool = True, max_insertions_per_load: int = 20, plots: bool = True,
+                 sif_method: str = "fit", radii: tuple[float, float] | None = None,
+                 **ignored: Any) -> ContactGrowthResult:
+    """Push a contact problem through its schedule, growing its cohesive cracks by insertion.
+
+    Parameters
+    ----------
+    problem : Problem
+        Provides ``growing_cracks()`` and ``contact_setup(cracks)`` (see the
+        module documentation); parameters ``da``, ``insertions``, ``r_c`` and
+        ``h_cohesive`` (the cohesive element size) are used as defaults.
+    out : str or Path, optional
+        Folder for history.csv, summary.json, path.csv, path.png, force_penetration.png.
+    progress : callable, optional
+        ``progress(step, total, message)``.
+    criterion : str
+        Registered criterion that picks the direction (default ``msed``),
+        created with ``source="k"`` (``sif_method="fit"``) or
+        ``source="fields"`` and ``r_c`` (``sif_method="none"``).
+    criteria : sequence of str or str
+        More criteria evaluated and recorded (``theta_<name>_deg``).
+    criterion_parameters : dict, optional
+        Parameters for every criterion (each takes those it accepts).
+    da : float, optional
+        Length of an inserted segment (default the problem's ``da``, else 4 ``h_cohesive``).
+    insertions : int, optional
+        Largest number of insertions (default the problem's ``insertions`` parameter, else 10).
+    r_c : float, optional
+        Sampling radius of the field criteria (default the problem's, else 4 ``h_cohesive``).
+    steps : int, optional
+        Increments of the schedule (default the setup's).
+    max_iter, rtol, backend : Newton controls (:func:`crackkit.contact.solver.newton`).
+    event_tol : float
+        Allowed overshoot of damage onset at the leading point before a step is cut back.
+    event_fraction : float or None
+        Stick-slip event control (as in :func:`~crackkit.contact.solver.solve`).
+    backoff : bool
+        Look for equilibrium at lower ``t`` when there is none after an insertion.
+    max_insertions_per_load : int
+        Insertions at one ``t`` before the run stops (unstable growth).
+    plots : bool
+        Write the PNG files.
+    sif_method : {"fit", "none"}
+        ``"fit"`` (default): ``K_I``, ``K_II`` at the cohesive tip from the
+        Williams fit (:func:`crackkit.tipfit.fit_williams`) in the annulus
+        :func:`fit_radii`, criteria driven by K (``source="k"``). ``"none"``:
+        no K, the criteria read the FE stress at ``r_c`` (``source="fields"``;
+        the behaviour before the fit).
+    radii : (float, float), optional
+        Fixed annulus ``(r_in, r_out)`` of the fit (default :func:`fit_radii`
+        at every insertion).
+
+    Returns
+    -------
+    ContactGrowthResult
+    """
+    from ..cohesive.insertion import kink, make_criteria
+    from ..fields import nodal_stress
+
+    for need in ("growing_cracks", "contact_setup"):
+        if not callable(getattr(problem, need, None)):
+            raise ParameterError("problem", getattr(problem, "name", type(problem).__name__),
+                                 f"a problem with {need}() (see crackkit.contact.growth)")
+    params = dict(getattr(problem, "params", {}) or {})
+    opts = _options(criterion, criteria, criterion_parameters, da, insertions, {})
+    max_insert = opts["insertions"] if opts["insertions"] is not None else int(params.get("insertions") or 10)
+    h_c = params.get("h_cohesive")
+    da = opts["da"] or (float(params["da"]) if params.get("da") else None)
+    r_c = r_c if r_c is not None else (criterion_parameters or {}).get("r_c", params.get("r_c"))
+    if (da is None or r_c is None) and h_c is None:
+        raise ParameterError("da / r_c", (da, r_c), "given, or a problem parameter h_cohesive (cohesive element "
+                             "size) to default them to 4 h_cohesive")
+    da = float(da if da is not None else 4.0 * float(h_c))
+    r_c = number("r_c", r_c if r_c is not None else 4.0 * float(h_c), gt=0.0)
+    event_tol = number("event_tol", event_tol, gt=0.0)
+    backoff = boolean("backoff", backoff)
+    if sif_method not in ("fit", "none"):
+        raise ParameterError("sif_method", sif_method, "fit (K from the Williams fit) or none (field criteria)")
+    if radii is not None:
+        radii = (number("radii[0]", radii[0], ge=0.0), number("radii[1]", radii[1], gt=0.0))
+    crits = make_criteria(opts["criteria"], criterion_parameters, r_c=r_c,
+                          source="k" if sif_method == "fit" else "fields")
+
+    cracks = list(problem.growing_cracks())
+    if not any(c.grow_ends for c in cracks):
+        raise ParameterError("growing_cracks", cracks, "at least one CohesiveCrack with grow_ends")
+    setup = problem.contact_setup(cracks)
+    model = ContactModel(setup.bodies, setup.pairs, setup.rigid)
+    name = getattr(problem, "growing_body", None) or next(
+        (b.name for b in model.mb.bodies if b.interfaces), None)
+    if name is None:
+        raise ParameterError("contact_setup", "no cohesive body", "a body with cohesive interfaces (Body(cohesive=...))")
+
+    def body_of(m: ContactModel) -> tuple[int, Any]:
+        i = m.mb.index(name)
+        if i < 0:
+            raise ParameterError("growing_body", name, "a deformable body")
+        b = m.mb.bodies[i]
+        if len(b.interfaces) < len(cracks):
+            raise ParameterError("contact_setup", len(b.interfaces), f"one cohesive interface per growing crack "
+                                 f"({len(cracks)}) on body {name!r}")
+        return i, b
+
+    ib, body = body_of(model)
+    if body.large_deformation:
+        raise ParameterError("large_deformation", True, "false for the growing body: the tip fields are read "
+                             "with a small-strain stress (finite strain is not built here yet)")
+    t_end = float(setup.t_end)
+    n_steps = integer("steps", steps, ge=1) if steps is not None else int(setup.steps)
+    dt0 = t_end / n_steps
+    dt_min, event_min = dt0 / 64.0, dt0 / 16.0
+    domain = problem.domain() if callable(getattr(problem, "domain", None)) else None
+    force_of = getattr(problem, "contact_force", None)
+    disp_of = getattr(problem, "contact_displacement", None)
+    broken_of = getattr(problem, "broken_length", None)
+    names = list(opts["criteria"])
+    result = ContactGrowthResult(getattr(problem, "name", type(problem).__name__), params, criterion,
+                                 tuple(names), da, r_c, sif_method=sif_method)
+    writer = _Writer(out) if out is not None else None
+    t_start = time.perf_counter()
+
+    # the start: equilibrium at t = 0 (initial penetrations), fresh histories
+    for pr in model.pairs:
+        pr.reset()
+    for _, ci in model.mb.interfaces:
+        ci.reset()
+    x = np.zeros(model.mb.ndofs)
+    ok0, x_eq, _, _, _ = newton(model, x, 0.0, max_iter=max_iter, rtol=rtol, backend=backend)
+    if ok0:
+        x = x_eq
+    stepper = _Stepper(model, x, 0.0, max_iter=max_iter, rtol=rtol, backend=backend)
+    book = {"remesh": 0.0, "U_jump": 0.0}
+    counters = {"row": 0, "steps": 0, "insertions": 0, "cutbacks": 0}
+    last_theta = {n: math.nan for n in names}
+    last_e = {"U_S": 0.0, "U_coh": 0.0, "U_G": 0.0, "U_f": 0.0}
+
+    def ends(m: ContactModel) -> list[tuple[int, int]]:
+        return [(k, e) for k, c in enumerate(cracks) for e in c.grow_ends]
+
+    def critical(m: ContactModel, trial: bool = False) -> float:
+        _, b = body_of(m)
+        return max((leading_criticality(b.interfaces[k], e, trial) for k, e in ends(m)), default=0.0)
+
+    def row(event: str, m: ContactModel, x: np.ndarray, t: float, e: dict, its: int = 0) -> dict:
+        last_e.update({k: e[k] for k in last_e})
+        W = stepper.W
+        total = e["U_S"] + e["U_coh"] + e["U_G"] + e["U_f"] + book["U_jump"]
+        scale = max(abs(W), abs(e["U_S"]) + abs(e["U_coh"]) + abs(e["U_G"]) + abs(e["U_f"]), 1e-300)
+        _, b = body_of(m)
+        tip = cracks[0].path.tip(cracks[0].grow_ends[0])[0] if cracks[0].grow_ends else (math.nan, math.nan)
+        r = {"step": counters["row"], "event": event, "t": t,
+             "force": float(force_of(m)) if force_of is not None else math.nan,
+             "displacement": float(disp_of(t)) if disp_of is not None else t,
+             "W_ext": W, "U_S": e["U_S"], "U_coh": e["U_coh"], "U_G": e["U_G"], "U_f": e["U_f"],
+             "remesh_energy": book["remesh"], "U_jump": book["U_jump"],
+             "energy_error": (W + book["remesh"] - total) / scale if W != 0 or total != 0 else 0.0,
+             "crack_length": float(sum(c.path.length for c in cracks)),
+             "broken_length": float(broken_of(b)) if broken_of is not None else float(
+                 sum(ci.broken_length() for ci in b.interfaces)),
+             "leading_criticality": critical(m), "tip_x": float(tip[0]), "tip_y": float(tip[1]),
+             "theta_deg": math.degrees(last_theta.get(criterion, math.nan)),
+             **{f"theta_{n}_deg": math.degrees(last_theta.get(n, math.nan)) for n in names},
+             "iterations": its, "cutbacks": counters["cutbacks"], "insertions": counters["insertions"],
+             "dofs": m.mb.ndofs}
+        for pname, f in stepper.forces.items():
+            for key in ("normal", "tangential", "active", "slipping"):
+                r[f"{pname}:{key}"] = f[key]
+        result.history.append(r)
+        if writer is not None:
+            writer.row(r)
+        counters["row"] += 1
+        return r
+
+    def insert(m: ContactModel, x: np.ndarray, t: float) -> tuple[ContactModel, np.ndarray, float, int]:
+        """One round of insertions at the critical ends; the re-equilibrated model, state and ``t``."""
+        i, b = body_of(m)
+        u_b = x[m.mb.offsets[i]:m.mb.offsets[i + 1]]
+        stress = nodal_stress(_vector_basis(b), u_b[:b.model.n_u], _linear_material(b.material))
+        for k, e in ends(m):
+            if leading_criticality(b.interfaces[k], e) < 1.0:
+                continue
+            fit: dict = {}
+            if sif_method == "fit":
+                pos0, _ = cracks[k].path.tip(e)
+                d_b = math.inf if domain is None else float(domain.distance_to_boundary(
+                    np.asarray(pos0, float)[None])[0])
+                try:
+                    tip = tip_state(b, u_b, cracks[k].path, e, stress=stress, sif_method="fit", radii=radii,
+                                    ci=b.interfaces[k], h_tip=float(getattr(b.mesh, "h_tip", 0.0) or 0.0),
+                                    d_boundary=d_b, d_contact=contact_distance(m, i, pos0), info=fit)
+                except Exception as exc:
+                    raise _Stop(f"the Williams fit failed at the tip of crack {k} (end {e}): {exc}")
+                fit.update(K_I=tip.K_I, K_II=tip.K_II)
+            else:
+                tip = tip_state(b, u_b, cracks[k].path, e, stress=stress)
+            thetas = {n: kink(c, tip) for n, c in crits.items()}
+            th = thetas[criterion]
+            if not math.isfinite(th):
+                raise _Stop(f"the criterion {criterion!r} gave no direction at the tip of crack {k} (end {e})")
+            last_theta.update(thetas)
+            result.kinks.append({"row": counters["row"], "t": t, "crack": k, "end": e, "x": tip.position[0],
+                                 "y": tip.position[1], "direction_deg": math.degrees(tip.direction),
+                                 "theta_deg": math.degrees(th),
+                                 **{f"theta_{n}_deg": math.degrees(v) for n, v in thetas.items()},
+                                 **{f"fit_{key}": v for key, v in fit.items()}})
+            grown = cracks[k].extended(e, da, tip.direction + th)
+            pos, _ = grown.path.tip(e)
+            if domain is not None and (not domain.contains(pos[None])[0]
+                                       or float(domain.distance_to_boundary(pos[None])[0]) < 0.5 * da):
+                raise _Stop(f"the cohesive tip reached the boundary {domain.nearest_boundary(pos)[0]!r}")
+            cracks[k] = grown
+        try:
+            st = problem.contact_setup(cracks)
+        except GeometryError as exc:
+            raise _Stop(f"the grown geometry could not be meshed: {exc}")
+        new = ContactModel(st.bodies, st.pairs, st.rigid)
+        x_new, how = transfer_state(m, new, x)
+        result.friction_transfer = ", ".join(f"{k}: anchors {v}" for k, v in how.items())
+        before = last_e["U_S"] + last_e["U_coh"] + last_e["U_G"] + last_e["U_f"]
+        snap = new.snapshot()
+        t_eq, ok, its, why = t, False, 0, ""
+        for t_try, iters in [(t, max_iter), (t, 3 * max_iter)] + (
+                [(max(t - q * dt0, 0.0), 3 * max_iter) for q in (0.25, 0.5, 1.0)] if backoff else []):
+            new.restore(snap)
+            ok, x_a, its, _, why = newton(new, x_new, t_try, max_iter=iters, rtol=rtol, backend=backend)
+            if ok:
+                t_eq = t_try
+                break
+        if not ok:
+            raise _Stop(f"equilibrium could not be restored after an insertion at t = {t:.6g}: {why}")
+        old_state = stepper.state
+        stepper.restart(new, x_a, t_eq)  # evaluates the contact points of x_a
+        stepper.r_new = stepper.state["r_int"]
+        e = stepper.commit(x_a, t_eq)
+        after = e["U_S"] + e["U_coh"] + e["U_G"] + e["U_f"]
+        if t_eq != t:
+            # the tool moved back: its work at the new equilibrium's forces, the rest released (snap-back)
+            w = sum(float(a @ (o1 - o0)) for a, o1, o0 in
+                    zip(new.rigid_forces(), new.rigid_offsets(t_eq), old_state["off"]))
+            fx, vals = new.mb.fixed(t_eq)
+            _, vals0 = new.mb.fixed(t)
+            w += float(stepper.state["r_int"][fx] @ (vals - vals0))
+            stepper.W += w
+            book["U_jump"] += w - (after - before)
+            result.notes.append(f"unstable growth at t = {t:.6g}: equilibrium after the insertion found at "
+                                f"t = {t_eq:.6g}; energy released {w - (after - before):.4g} booked as U_jump")
+        else:
+            book["remesh"] += after - before
+        stepper.forces = {pr.name: pr.forces() for pr in new.pairs}
+        counters["insertions"] += 1
+        row("insertion", new, x_a, t_eq, e, its)
+        return new, x_a, t_eq, its
+
+    e0 = _energies(model, x)
+    e0.update(U_S=e0["U_el"] - stepper.U0)
+    row("start", model, x, 0.0, e0)
+    t, dt, easy = 0.0, dt0, 0
+    try:
+        while t < t_end - 1e-12 * t_end:
+            t_new = min(t_end, t + dt)
+            if t_end - t_new < 1e-9 * dt0:
+                t_new = t_end
+            ok, x_new, its, why, snap = stepper.attempt(t_new)
+            if not ok:
+                model.restore(snap)
+                counters["cutbacks"] += 1
+                dt, easy = 0.5 * (t_new - t), 0
+                if dt < dt_min:
+                    raise _Stop(f"step to t={t_new:.6g} failed ({why}); increment below dt_min={dt_min:.3g}")
+                continue
+            # event control: first touch, stick-slip transitions, damage onset at the leading point
+            forces = {pr.name: pr.forces() for pr in model.pairs}
+            redo = None
+            if event_fraction is not None and t_new - t > event_min * (1 + 1e-9):
+                jump = 0.0
+                for pr in model.pairs:
+                    a, b_ = forces[pr.name], stepper.forces[pr.name]
+                    if b_["active"] == 0 and a["active"] > 0:
+                        jump = np.inf
+                    if pr.mu > 0:
+                        jump = max(jump, abs(a["slipping"] / max(a["active"], 1)
+                                             - b_["slipping"] / max(b_["active"], 1)))
+                if jump > event_fraction:
+                    redo = max(0.5 * (t_new - t), event_min)
+            m_old, m_new = critical(model), critical(model, trial=True)
+            if redo is None and m_old < 1.0 and m_new > 1.0 + event_tol and t_new - t > 4 * dt_min:
+                frac = float(np.clip((1.0 - m_old) / max(m_new - m_old, 1e-300), 0.1, 0.9))
+                redo = max(frac * (t_new - t), dt_min)
+            if redo is not None:
+                model.restore(snap)
+                dt, easy = redo, 0
+                continue
+            e = stepper.accept(x_new, t_new)
+            x, t = x_new, t_new
+            counters["steps"] += 1
+            r = row("step", model, x, t, e, its)
+            if progress is not None:
+                progress(counters["insertions"], max_insert, f"t={t:.4g} its={its} F={r['force']:.4g}")
+            easy = easy + 1 if its <= 10 else 0
+            if easy >= 2 and dt < dt0:
+                dt, easy = min(dt0, 1.5 * dt), 0
+            for _ in range(max_insertions_per_load):
+                if critical(model) < 1.0:
+                    break
+                if counters["insertions"] >= max_insert:
+                    raise _Stop(f"maximum number of insertions reached ({max_insert})")
+                model, x, t, _ = insert(model, x, t)
+                if progress is not None:
+                    progress(counters["insertions"], max_insert,
+                             f"insertion {counters['insertions']} at t={t:.4g}: theta={last_theta[criterion]:.4g} rad")
+            else:
+                raise _Stop(f"{max_insertions_per_load} insertions at one t: unstable growth")
+        result.stop_reason = "end of schedule"
+    except _Stop as stop:
+        result.stop_reason = stop.reason
+    except BaseException as exc:  # an error or Ctrl-C: keep the rows done, say why and where in summary.json
+        from ..runfiles import stop_reason
+
+        result.stop_reason = stop_reason(exc, f"row {counters['row']}")
+        result.insertions, result.steps, result.cutbacks = (counters["insertions"], counters["steps"],
+                                                            counters["cutbacks"])
+        result.wall_time = time.perf_counter() - t_start
+        result.paths = [c.path for c in cracks]
+        if writer is not None:
+            writer.finish(result, stepper.model, plots)
+        raise
+    result.paths = [c.path for c in cracks]
+    result.model, result.x = stepper.model, stepper.state["x"]
+    result.insertions, result.steps, result.cutbacks = counters["insertions"], counters["steps"], counters["cutbacks"]
+    result.wall_time = time.perf_counter() - t_start
+    if callable(getattr(problem, "contact_summary", None)):
+        try:
+            result.extra.update(problem.contact_summary(result))
+        except Exception as exc:  # the problem's figures are extras: keep the run
+            result.notes.append(f"contact_summary failed: {exc}")
+    if writer is not None:
+        result.out = str(writer.out)
+        writer.finish(result, stepper.model, plots)
+    return result
+
+
+class _Writer:
+    """history.csv (written as rows come), summary.json, path.csv, path.png, force_penetration.png."""
+
+    def __init__(self, out: str | Path):
+        self.out = Path(out)
+        self.out.mkdir(parents=True, exist_ok=True)
+        self._f = None
+        self._w = None
+
+    def row(self, r: dict) -> None:
+        from ..output import _fmt
+
+        if self._w is None:
+            self._f = open(self.out / "history.csv", "w", newline="")
+            self._w = csv.DictWriter(self._f, fieldnames=list(r), extrasaction="ignore")
+            self._w.writeheader()
+        self._w.writerow({k: _fmt(v) for k, v in r.items()})
+        self._f.flush()
+
+    def finish(self, result: ContactGrowthResult, model: ContactModel | None, plots: bool) -> None:
+        from ..output import path_title, plot_path, write_path
+        from ..runfiles import write_summary
+
+        if self._f is not None:
+            self._f.close()
+        if result.paths:
+            write_path(self.out / "path.csv", result.paths)
+        summary = write_summary(self.out, result.summary())
+        if not plots or not result.history:
+            return
+        try:
+            import matplotlib
+
+            matplotlib.use("Agg")
+            import matplotlib.pyplot as plt
+
+            mesh = None
+            if model is not None:
+                body = next((b for b in model.mb.bodies if b.interfaces), None)
+                mesh = None if body is None else body.skmesh
+            plot_path(self.out / "path.png", mesh, result.paths,
+                      path_title(result.problem, "path", getattr(result, "criterion", None)))
+            F = result.column("force")
+            if np.isfinite(F).any():
+                d = result.column("displacement")
+                ins = np.array([r["event"] == "insertion" for r in result.history])
+                fig, ax = plt.subplots(figsize=(6, 4.5))
+                ax.plot(d, F, "-", lw=1.2, label="force")
+                ax.plot(d[ins], F[ins], "rx", ms=4, label="insertion")
+                ax.set_xlabel("penetration")
+                ax.set_ylabel("force")
+                ax.set_title(f"{result.problem}: force vs penetration")
+                ax.legend(fontsize=8)
+                fig.tight_layout()
+                fig.savefig(self.out / "force_penetration.png", dpi=150)
+                plt.close(fig)
+        except Exception as exc:  # plots are a convenience: never lose the run for them
+            write_summary(self.out, {**summary, "plot_error": str(exc)})
+
+
+@register_analysis("contact-growth")
+def contact_growth_analysis(problem: Any, *, out: Any = None, progress: Callable | None = None, **options: Any):
+    """``crackkit run`` entry point of problems with ``analysis = "contact-growth"``."""
+    return grow_contact(problem, out=out, progress=progress, **options)

@@ -1,0 +1,66 @@
+"""The layers: import-linter contracts (no circle, no upward import) and the generated picture."""
+from __future__ import annotations
+
+import importlib.util
+import subprocess
+import sys
+import warnings
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def _generator():
+    spec = importlib.util.spec_from_file_location("architecture_gen", ROOT / "docs" / "architecture_gen.py")
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    return mod
+
+
+def test_import_contracts_hold():
+    """``lint-imports``: no import circle between modules or packages, no import up the layers."""
+    done = subprocess.run([sys.executable, "-c", "from importlinter.cli import lint_imports_command as c; c()",
+                           "--config", str(ROOT / "pyproject.toml"), "--no-cache"],
+                          capture_output=True, text=True, cwd=ROOT)
+    assert done.returncode == 0, done.stdout[-3000:] + done.stderr[-2000:]
+    assert "2 kept, 0 broken" in done.stdout
+
+
+def test_the_layer_picture_in_the_docs_is_the_generated_one():
+    gen = _generator()
+    assert gen.picture() in (ROOT / "docs" / "architecture.md").read_text(), \
+        "docs/architecture.md is stale: run python docs/architecture_gen.py"
+
+
+def test_every_module_is_in_a_layer():
+    """A new top-level module or package must be placed in the layers contract (else nothing checks it)."""
+    gen = _generator()
+    placed = {m for layer in gen.layer_members() for m in layer}
+    aliases = {"growth", "analysis"}                     # deprecated aliases, see docs/architecture.md
+    src = ROOT / "src" / "crackkit"
+    present = {p.stem for p in src.glob("*.py") if p.stem != "__init__"} | \
+              {p.name for p in src.iterdir() if (p / "__init__.py").exists()}
+    assert present - aliases - placed == set()
+
+
+@pytest.mark.parametrize("old, new", [
+    ("crackkit.growth", "crackkit.analyses.lefm_growth"),
+    ("crackkit.analysis", "crackkit.analyses.base"),
+    ("crackkit.cohesive.analysis", "crackkit.analyses.cohesive_growth"),
+    ("crackkit.continuum.analysis", "crackkit.analyses.static"),
+    ("crackkit.contact.analysis", "crackkit.analyses.contact"),
+    ("crackkit.contact.growth", "crackkit.analyses.contact_growth"),
+])
+def test_moved_modules_keep_their_old_path_with_a_deprecation_warning(old, new):
+    saved = sys.modules.pop(old, None)
+    try:
+        with warnings.catch_warnings(record=True) as rec:
+            warnings.simplefilter("always")
+            moved = importlib.import_module(old)
+        assert moved is importlib.import_module(new)
+        assert any(issubclass(w.category, DeprecationWarning) and new in str(w.message) for w in rec)
+    finally:
+        if saved is not None:
+            sys.modules[old] = saved
