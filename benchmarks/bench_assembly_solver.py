@@ -114,7 +114,7 @@ def _problem(n: int):
     import numpy as np
     import skfem
 
-    from crackkit.assembly import ElasticityAssembler, boundary_dofs, traction_load
+    from crackkit.fem.assembly import ElasticityAssembler, boundary_dofs, traction_load
     from crackkit.materials import LinearElastic
 
     t0 = time.perf_counter()

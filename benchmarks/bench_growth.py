@@ -22,7 +22,7 @@ from pathlib import Path
 
 import numpy as np
 
-from crackkit.api import run
+from crackkit.app.api import run
 
 HERE = Path(__file__).parent
 

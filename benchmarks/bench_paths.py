@@ -174,7 +174,7 @@ def ends_in(problem, stop_reason: str, tip) -> str | None:
 def run_one(case: Case, criterion: str, criteria: Sequence[str], runs: Path, quick: bool, corrector: bool) -> dict:
     """Grow the crack of ``case`` with ``criterion`` (run files in ``runs``); returns a plain summary dict."""
     try:
-        from crackkit.api import run
+        from crackkit.app.api import run
     except ImportError as exc:  # the growth API is not there yet
         raise SystemExit(f"crackkit.api.run is not available ({exc}); cannot run the benchmarks") from None
     problem = make_problem(case)

@@ -58,8 +58,8 @@ def one_case(h: float, h_tip: float, save: str, split: int | None) -> dict:
     import numpy as np
     import scipy.sparse as sp
 
-    import crackkit.assembly as asm
-    import crackkit.lefm as lefm
+    import crackkit.fem.assembly as asm
+    import crackkit.fracture.lefm as lefm
     import crackkit.solvers.linear as lin
     from crackkit.problems import SENT
 

@@ -118,7 +118,7 @@ class PluginOnPath:
         self._pythonpath: str | None = None
 
     def __enter__(self):
-        from crackkit.plugins import components
+        from crackkit.plugin.manager import components
 
         sys.path.insert(0, self.site)
         self._pythonpath = os.environ.get("PYTHONPATH")
@@ -127,7 +127,7 @@ class PluginOnPath:
         return components(refresh=True)
 
     def __exit__(self, *exc):
-        from crackkit.plugins import components
+        from crackkit.plugin.manager import components
 
         sys.path.remove(self.site)
         if self._pythonpath is None:

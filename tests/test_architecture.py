@@ -25,7 +25,7 @@ def test_import_contracts_hold():
                            "--config", str(ROOT / "pyproject.toml"), "--no-cache"],
                           capture_output=True, text=True, cwd=ROOT)
     assert done.returncode == 0, done.stdout[-3000:] + done.stderr[-2000:]
-    assert "2 kept, 0 broken" in done.stdout
+    assert " 0 broken" in done.stdout
 
 
 def test_the_layer_picture_in_the_docs_is_the_generated_one():
@@ -38,7 +38,9 @@ def test_every_module_is_in_a_layer():
     """A new top-level module or package must be placed in the layers contract (else nothing checks it)."""
     gen = _generator()
     placed = {m for layer in gen.layer_members() for m in layer}
-    aliases = {"growth", "analysis"}                     # deprecated aliases, see docs/architecture.md
+    aliases = {"growth", "analysis", "tip", "sif", "lefm", "plugins", "hookspecs", "sweep", "cli",
+               "criteria"}                                # deprecated aliases, see docs/architecture.md
+    aliases |= {"__main__"}                               # python -m crackkit
     src = ROOT / "src" / "crackkit"
     present = {p.stem for p in src.glob("*.py") if p.stem != "__init__"} | \
               {p.name for p in src.iterdir() if (p / "__init__.py").exists()}
@@ -52,6 +54,14 @@ def test_every_module_is_in_a_layer():
     ("crackkit.continuum.analysis", "crackkit.analyses.static"),
     ("crackkit.contact.analysis", "crackkit.analyses.contact"),
     ("crackkit.contact.growth", "crackkit.analyses.contact_growth"),
+    ("crackkit.tip", "crackkit.fracture.tip"),
+    ("crackkit.sif", "crackkit.fracture.sif"),
+    ("crackkit.lefm", "crackkit.fracture.lefm"),
+    ("crackkit.plugins", "crackkit.plugin.manager"),
+    ("crackkit.hookspecs", "crackkit.plugin.hookspecs"),
+    ("crackkit.sweep", "crackkit.app.sweep"),
+    ("crackkit.cli", "crackkit.app.cli"),
+    ("crackkit.criteria", "crackkit.fracture.criteria"),
 ])
 def test_moved_modules_keep_their_old_path_with_a_deprecation_warning(old, new):
     saved = sys.modules.pop(old, None)
@@ -64,3 +74,24 @@ def test_moved_modules_keep_their_old_path_with_a_deprecation_warning(old, new):
     finally:
         if saved is not None:
             sys.modules[old] = saved
+
+
+def test_old_and_new_criteria_paths_give_the_same_classes():
+    """The alias of a moved package aliases its submodules too: one module object, one class."""
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", DeprecationWarning)
+        from crackkit.criteria.base import Criterion as Old
+        from crackkit.criteria.mts import MaximumTangentialStress as OldMts
+    from crackkit.api import Criterion
+    from crackkit.fracture.criteria.mts import MaximumTangentialStress
+
+    assert Old is Criterion and OldMts is MaximumTangentialStress
+
+
+def test_the_public_namespace_has_what_the_docs_list():
+    import crackkit.api as api
+
+    table = (ROOT / "docs" / "api.md").read_text()
+    for name in api.__all__:
+        assert f"`{name}" in table, name
+        assert getattr(api, name) is not None

@@ -8,7 +8,7 @@ from hypothesis import given, settings, strategies as st
 from skfem.helpers import ddot, sym_grad, trace, eye
 from skfem.models.elasticity import linear_elasticity
 
-from crackkit.assembly import (ElasticityAssembler, _Pattern, boundary_dofs, point_load,
+from crackkit.fem.assembly import (ElasticityAssembler, _Pattern, boundary_dofs, point_load,
                                pressure_load, reactions, solve_linear, traction_load)
 from crackkit.errors import GeometryError, ParameterError, SolverError
 from crackkit.materials import LinearElastic

@@ -21,8 +21,8 @@ from scipy.integrate import solve_ivp
 from scipy.optimize import brentq
 
 import crackkit
-import crackkit.plugins as plugins
-from crackkit.cli import main
+import crackkit.plugin.manager as plugins
+from crackkit.app.cli import main
 from crackkit.problems.cantilever import Cantilever
 
 E, L, H, P = 1000.0, 10.0, 1.0, 0.01

@@ -8,11 +8,11 @@ import sys
 
 import pytest
 
-from crackkit.cli import main
+from crackkit.app.cli import main
 
 
 def cli(*args: str) -> subprocess.CompletedProcess:
-    return subprocess.run([sys.executable, "-m", "crackkit.cli", *args], capture_output=True, text=True)
+    return subprocess.run([sys.executable, "-m", "crackkit", *args], capture_output=True, text=True)
 
 
 def test_kink_json_matches_mts_closed_form(capsys):

@@ -11,7 +11,7 @@ from types import SimpleNamespace
 import numpy as np
 import pytest
 
-from crackkit.cli import HelpFormatter, main, make_parser
+from crackkit.app.cli import HelpFormatter, main, make_parser
 
 DOCS = Path(__file__).resolve().parents[1] / "docs"
 
@@ -60,7 +60,7 @@ def test_top_level_help_is_plain_text():
 
 # --- show ---------------------------------------------------------------------------------
 def test_show_sent_lists_every_declared_parameter_with_its_default(capsys):
-    from crackkit.paramdoc import format_default
+    from crackkit.app.paramdoc import format_default
     from crackkit.problems.sent import SENT
 
     assert main(["show", "sent"]) == 0
@@ -122,7 +122,7 @@ def test_misspelt_config_key_suggests_the_key(tmp_path, capsys):
 
 # --- generated docs -----------------------------------------------------------------------
 def test_problems_doc_tables_match_the_declarations():
-    from crackkit.paramdoc import problem_block, render_problems_doc
+    from crackkit.app.paramdoc import problem_block, render_problems_doc
     from crackkit.problems import BUILTIN_PROBLEMS
 
     text = (DOCS / "problems.md").read_text()
@@ -134,7 +134,7 @@ def test_problems_doc_tables_match_the_declarations():
 
 
 def test_parameter_table_rows_follow_the_validating_declaration():
-    from crackkit.paramdoc import parameter_table
+    from crackkit.app.paramdoc import parameter_table
     from crackkit.problems.dcb import DCB
 
     rows = parameter_table("problem", "dcb")
@@ -173,7 +173,7 @@ def _assert_path_axes(fig):
 
 def test_path_plot_has_labelled_axes_and_equal_aspect(tmp_path):
     from crackkit.geometry import CrackPath
-    from crackkit.output import path_title, plot_path
+    from crackkit.io.writer import path_title, plot_path
 
     fig = plot_path(tmp_path / "path.png", None, [CrackPath.straight((0.0, 0.0), (1.0, 0.1))], "t")
     _assert_path_axes(fig)
@@ -183,8 +183,8 @@ def test_path_plot_has_labelled_axes_and_equal_aspect(tmp_path):
 
 
 def test_compare_and_sweep_overlays_have_labelled_axes_and_equal_aspect(tmp_path, saved_figures):
-    from crackkit.output_compare import write_comparison
-    from crackkit.sweep import SweepJob, SweepResult, _plots
+    from crackkit.io.compare import write_comparison
+    from crackkit.app.sweep import SweepJob, SweepResult, _plots
 
     paths = [[[0.0, 0.0], [0.5, 0.1], [1.0, 0.3]]]
     summary = {"steps": 2, "states": 3, "stop_reason": "done", "final_length": [1.0], "wall_time": 0.1}
@@ -199,7 +199,7 @@ def test_compare_and_sweep_overlays_have_labelled_axes_and_equal_aspect(tmp_path
 
 def test_sif_angles_curves_of_every_tip_stay_visible(tmp_path, saved_figures):
     from crackkit.geometry import CrackPath
-    from crackkit.output import plot_run
+    from crackkit.io.writer import plot_run
 
     # a symmetric crack: both tips have the same K and angles, the curves coincide
     hist = [{"step": s, "tip": t, "crack_length": 0.2 + 0.01 * s, "K_I": 1.0 + s, "K_II": 0.1,
@@ -221,7 +221,7 @@ def test_sif_angles_curves_of_every_tip_stay_visible(tmp_path, saved_figures):
 
 # --- runs -----------------------------------------------------------------------------------
 def test_lefm_summary_records_the_da_used_and_counts_growth_steps(tmp_path):
-    from crackkit.api import run
+    from crackkit.app.api import run
 
     out = tmp_path / "o"
     res = run("sent", parameters=dict(h=0.25, h_tip=0.03), steps=1, out=out, fields=False, plots=False)
@@ -233,13 +233,13 @@ def test_lefm_summary_records_the_da_used_and_counts_growth_steps(tmp_path):
 
 
 def res_size(res) -> float:
-    from crackkit.api import make_problem
+    from crackkit.app.api import make_problem
 
     return make_problem("sent", res.parameters).size
 
 
 def test_steps_message_counts_one_way():
-    from crackkit.cli_run import steps_text
+    from crackkit.app.cli_run import steps_text
 
     assert steps_text({"steps": 10, "states": 11}) == "10 growth steps, 11 states"
     assert steps_text({"steps": 1, "states": 2}) == "1 growth step, 2 states"
@@ -247,7 +247,7 @@ def test_steps_message_counts_one_way():
 
 
 def test_progress_bar_writes_plain_lines_when_not_a_terminal():
-    from crackkit.cli_run import ProgressBar
+    from crackkit.app.cli_run import ProgressBar
 
     log = io.StringIO()
     bar = ProgressBar("sent", stream=log)

@@ -14,7 +14,7 @@ from hypothesis import HealthCheck, assume, given, settings
 from hypothesis import strategies as st
 from scipy.integrate import simpson, trapezoid
 
-from crackkit import builtin
+from crackkit.plugin import builtin
 from crackkit.cohesive import BUILTIN_LAWS, Bilinear, BilinearMixed, Exponential, Trapezoidal, check_law
 from crackkit.cohesive.base import PiecewiseLinearEnvelope, UncoupledLaw
 from crackkit.errors import ParameterError
@@ -389,7 +389,7 @@ def test_documented_plugin_example_registers_and_is_a_valid_law():
 
     import pluggy
 
-    from crackkit import hookspecs
+    from crackkit.plugin import hookspecs
 
     doc = (pathlib.Path(__file__).resolve().parents[1] / "docs" / "cohesive.md").read_text()
     code = next(b for b in re.findall(r"```python\n(.*?)```", doc, re.S) if "class Trilinear" in b)

@@ -14,17 +14,17 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from crackkit import williams
-from crackkit.criteria.base import Criterion, critical_load_factor, is_critical
-from crackkit.criteria.merr import MaximumEnergyReleaseRate, hpu_G, hpu_kinked_K, merr_angle
-from crackkit.criteria.msed import (MinimumStrainEnergyDensity, msed_angle,
+from crackkit.fracture import williams
+from crackkit.fracture.criteria.base import Criterion, critical_load_factor, is_critical
+from crackkit.fracture.criteria.merr import MaximumEnergyReleaseRate, hpu_G, hpu_kinked_K, merr_angle
+from crackkit.fracture.criteria.msed import (MinimumStrainEnergyDensity, msed_angle,
                                     msed_density_coefficients, msed_density_factor)
-from crackkit.criteria.mts import (MaximumTangentialStress, hoop_stress_factor, mts_angle,
+from crackkit.fracture.criteria.mts import (MaximumTangentialStress, hoop_stress_factor, mts_angle,
                                    mts_equivalent_K)
 from crackkit.errors import ParameterError
 from crackkit.materials.linear_elastic import LinearElastic
 from crackkit.registry import Registry
-from crackkit.tip import TipState
+from crackkit.fracture.tip import TipState
 
 CRITERIA = [MaximumTangentialStress, MinimumStrainEnergyDensity, MaximumEnergyReleaseRate]
 ANGLE_TOL_DEG = 0.05            # required by the spec

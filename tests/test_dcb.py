@@ -21,7 +21,7 @@ from crackkit.problems.dcb import DCB
 
 
 def _register():
-    from crackkit.plugins import components
+    from crackkit.plugin.manager import components
 
     comps = components()
     if "dcb" not in comps.problems:
@@ -31,7 +31,7 @@ def _register():
 @pytest.fixture(scope="module")
 def run(tmp_path_factory):
     """The default DCB run through the CLI; returns (problem, summary, history columns, out folder)."""
-    from crackkit.cli import main
+    from crackkit.app.cli import main
 
     _register()
     out = tmp_path_factory.mktemp("dcb")
@@ -188,7 +188,7 @@ def test_units_are_the_users_si_and_mm_give_the_same_run():
 
 def test_api_run_hands_cohesive_problems_to_their_analysis(tmp_path):
     """``crackkit.api.run`` dispatches on the problem's analysis; the elastic part is beam theory."""
-    from crackkit.api import run
+    from crackkit.app.api import run
     from crackkit.analyses.cohesive_growth import CohesiveResult
 
     res = run("dcb", parameters={"opening": 0.5}, steps=2, out=tmp_path)

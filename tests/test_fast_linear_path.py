@@ -7,9 +7,9 @@ import pytest
 import scipy.sparse as sp
 import skfem
 
-from crackkit.assembly import ElasticityAssembler, LazyCellBasis
+from crackkit.fem.assembly import ElasticityAssembler, LazyCellBasis
 from crackkit.errors import SolverError
-from crackkit.lefm import displacement_basis, solve_linear, solve_problem
+from crackkit.fracture.lefm import displacement_basis, solve_linear, solve_problem
 from crackkit.materials import LinearElastic
 from crackkit.problems import SENT
 from crackkit.problems.base import Displacement
@@ -67,7 +67,7 @@ def test_solve_problem_floating_body_raises(backend):
 def test_solve_problem_matches_the_condensed_solve():
     p = SENT(h=0.1, h_tip=0.01)
     sol = solve_problem(p)
-    from crackkit.lefm import dirichlet, load_vector, stiffness
+    from crackkit.fracture.lefm import dirichlet, load_vector, stiffness
 
     K = stiffness(sol.basis, sol.material)
     f = load_vector(sol.basis, sol.cmesh, p.boundary_conditions())

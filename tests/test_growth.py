@@ -8,7 +8,7 @@ import math
 import numpy as np
 import pytest
 
-from crackkit.api import run
+from crackkit.app.api import run
 
 
 def mts_closed(k1, k2):

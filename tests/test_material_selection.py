@@ -19,16 +19,16 @@ import numpy as np
 import pytest
 
 import crackkit
-import crackkit.plugins as plugins
-from crackkit.cli import build_problem, main
-from crackkit.config import load_config
+import crackkit.plugin.manager as plugins
+from crackkit.app.cli import build_problem, main
+from crackkit.app.config import load_config
 from crackkit.errors import ParameterError
 from crackkit.geometry import CrackPath, Domain
-from crackkit.lefm import solve_problem
+from crackkit.fracture.lefm import solve_problem
 from crackkit.materials import LinearElastic, NeoHookean
 from crackkit.problems import SENT, Displacement, Param, PointForce, Problem, Traction
 from crackkit.problems.center_crack import CenterCrack
-from crackkit.sif import compute_sif
+from crackkit.fracture.sif import compute_sif
 
 BUILTIN = ("linear-elastic", "saint-venant-kirchhoff", "neo-hookean", "neo-hookean-incompressible")
 MESH = dict(h=0.08, h_tip=0.004)

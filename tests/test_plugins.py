@@ -12,9 +12,9 @@ import pytest
 
 import crackkit
 from crackkit.errors import RegistrationError, UnknownNameError
-from crackkit.plugins import KINDS, PluginLoadWarning, collect, make_plugin_manager
+from crackkit.plugin.manager import KINDS, PluginLoadWarning, collect, make_plugin_manager
 from crackkit.registry import Registry
-from crackkit.tip import TipState
+from crackkit.fracture.tip import TipState
 
 
 def test_builtins_registered_through_the_public_hooks():
@@ -73,7 +73,7 @@ def test_extra_plugin_object_registers_like_a_third_party():
 def test_broken_entry_point_warns_and_the_rest_load(monkeypatch):
     good = list(metadata.entry_points(group="crackkit"))
     broken = metadata.EntryPoint(name="broken-one", value="crackkit_no_such_module_xyz", group="crackkit")
-    monkeypatch.setattr("crackkit.plugins._entry_points", lambda: [broken, *good])
+    monkeypatch.setattr("crackkit.plugin.manager._entry_points", lambda: [broken, *good])
     with warnings.catch_warnings(record=True) as rec:
         warnings.simplefilter("always")
         pm = make_plugin_manager(autoload=True)
@@ -90,19 +90,19 @@ def test_disable_autoload(monkeypatch, thirty_plugin):
 
 def test_third_party_package_discovered_listed_used(thirty_plugin):
     assert "thirty" in thirty_plugin.criteria.names()
-    out = subprocess.run([sys.executable, "-m", "crackkit.cli", "plugins", "--json"], capture_output=True,
+    out = subprocess.run([sys.executable, "-m", "crackkit", "plugins", "--json"], capture_output=True,
                          text=True, check=True)
     data = json.loads(out.stdout)
     assert set(data) == set(KINDS)
     entry = next(c for c in data["criteria"] if c["name"] == "thirty")
     assert "crackkit_thirty" in entry["source"]
-    out = subprocess.run([sys.executable, "-m", "crackkit.cli", "kink", "--criterion", "thirty", "--k1", "1",
+    out = subprocess.run([sys.executable, "-m", "crackkit", "kink", "--criterion", "thirty", "--k1", "1",
                           "--k2", "0.5", "--json"], capture_output=True, text=True, check=True)
     assert json.loads(out.stdout)["theta_deg"] == pytest.approx(-30.0)
 
 
 def test_cli_unknown_criterion_is_one_line_exit_2():
-    out = subprocess.run([sys.executable, "-m", "crackkit.cli", "kink", "--criterion", "mtss", "--k1", "1",
+    out = subprocess.run([sys.executable, "-m", "crackkit", "kink", "--criterion", "mtss", "--k1", "1",
                           "--k2", "0"], capture_output=True, text=True)
     assert out.returncode == 2
     assert out.stderr.count("\n") == 1 and "mts" in out.stderr

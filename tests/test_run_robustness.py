@@ -19,8 +19,8 @@ from pathlib import Path
 
 import pytest
 
-from crackkit.cli import main
-from crackkit.cli_run import ProgressBar
+from crackkit.app.cli import main
+from crackkit.app.cli_run import ProgressBar
 from crackkit.errors import OutputFolderError, SolverError
 
 #: A coarse SENT: a growth step takes a fraction of a second.
@@ -56,12 +56,12 @@ def _raise_at(step: int, exc: BaseException):
 @pytest.fixture
 def no_meshing(monkeypatch):
     """Any meshing fails the test: the checks must come before the work."""
-    import crackkit.lefm
+    import crackkit.fracture.lefm
 
     def refuse(*a, **k):
         raise AssertionError("meshing started before the output folder was checked")
 
-    monkeypatch.setattr(crackkit.lefm, "build_mesh", refuse)
+    monkeypatch.setattr(crackkit.fracture.lefm, "build_mesh", refuse)
 
 
 # --- item 5: an --out that cannot be used ------------------------------------------------------
@@ -84,8 +84,8 @@ def test_unusable_out_is_one_line_and_exit_2_before_any_work(command, bad, why, 
 
 
 def test_api_refuses_unusable_and_non_empty_out(tmp_path, no_meshing):
-    from crackkit.api import compare, run
-    from crackkit.sweep import sweep
+    from crackkit.app.api import compare, run
+    from crackkit.app.sweep import sweep
 
     (tmp_path / "f").write_text("x")
     with pytest.raises(OutputFolderError, match=r"^out '.*f': exists and is not a folder"):
@@ -124,7 +124,7 @@ def test_non_empty_out_is_refused_and_overwrite_removes_the_stale_files(tmp_path
 
 
 def test_clear_outputs_removes_crackkit_files_only(tmp_path):
-    from crackkit.runfiles import clear_outputs
+    from crackkit.io.runfiles import clear_outputs
 
     for name in ("sweep.csv", "sweep.json", "sweep_paths.png", "history.csv", "notes.txt",
                  "000_a-0.2/summary.json", "000_a-0.2/history.csv", "000_a-0.2/fields/step_0000.vtu",
@@ -139,7 +139,7 @@ def test_clear_outputs_removes_crackkit_files_only(tmp_path):
 
 
 def test_sweep_overwrite_removes_the_folders_of_jobs_no_longer_in_the_grid(tmp_path):
-    from crackkit.sweep import sweep
+    from crackkit.app.sweep import sweep
 
     kw = dict(parameters=SENT_PARAMS, scheduler="serial", steps=0, fields=False, plots=False, out=tmp_path / "s")
     sweep("sent", {"a": [0.2, 0.3]}, **kw)
@@ -191,7 +191,7 @@ def _interrupt_after(calls: int, exc: BaseException | None = None):
 
 
 def test_ctrl_c_in_a_cohesive_run(tmp_path):
-    from crackkit.api import run
+    from crackkit.app.api import run
 
     with pytest.raises(KeyboardInterrupt):
         run("dcb", parameters={"opening": 0.5}, steps=4, out=tmp_path, progress=_interrupt_after(2))
@@ -203,7 +203,7 @@ def test_ctrl_c_in_a_cohesive_run(tmp_path):
 
 
 def test_ctrl_c_in_a_contact_run(tmp_path):
-    from crackkit.api import run
+    from crackkit.app.api import run
 
     with pytest.raises(KeyboardInterrupt):
         run("sliding-block", out=tmp_path, fields=False, progress=_interrupt_after(2))
@@ -239,7 +239,7 @@ def test_ctrl_c_before_the_first_step_still_leaves_a_summary(tmp_path, monkeypat
 
 
 def test_ctrl_c_in_a_sweep_writes_the_jobs_done(tmp_path):
-    from crackkit.sweep import sweep
+    from crackkit.app.sweep import sweep
 
     with pytest.raises(KeyboardInterrupt):
         sweep("sent", {"a": [0.2, 0.3, 0.4]}, parameters=SENT_PARAMS, scheduler="serial", steps=0, fields=False,
@@ -255,7 +255,7 @@ def test_ctrl_c_in_a_sweep_writes_the_jobs_done(tmp_path):
 def test_sigint_to_a_running_crackkit_run(tmp_path):
     """A real Ctrl-C: SIGINT to a ``crackkit run`` subprocess once two steps are on disk."""
     out = tmp_path / "o"
-    proc = subprocess.Popen([sys.executable, "-m", "crackkit.cli", "run", "sent", *SENT, "--da", "0.02",
+    proc = subprocess.Popen([sys.executable, "-m", "crackkit", "run", "sent", *SENT, "--da", "0.02",
                              "--steps", "100", "--no-fields", "--quiet", "--out", str(out)],
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     try:

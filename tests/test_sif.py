@@ -8,10 +8,10 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from crackkit.lefm import solve_problem
+from crackkit.fracture.lefm import solve_problem
 from crackkit.problems import SENT
 from crackkit.problems.center_crack import CenterCrack
-from crackkit.sif import compute_sif
+from crackkit.fracture.sif import compute_sif
 
 
 def tada_sent(a, W, sigma=1.0):

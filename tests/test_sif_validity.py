@@ -9,15 +9,15 @@ from types import SimpleNamespace
 import numpy as np
 import pytest
 
-from crackkit.cli import main
+from crackkit.app.cli import main
 from crackkit.errors import SifDomainWarning
 from crackkit.geometry import CrackPath, Domain, Hole
-from crackkit.lefm import solve_problem
+from crackkit.fracture.lefm import solve_problem
 from crackkit.mesh import TipInfo
 from crackkit.problems import SENT
 from crackkit.problems.center_crack import CenterCrack
 from crackkit.problems.three_hole_beam import ThreeHoleBeam
-from crackkit.sif import MIN_CLEARANCE_ELEMENTS, MIN_DOMAIN_ELEMENTS, clearance, compute_sif, domain_validity
+from crackkit.fracture.sif import MIN_CLEARANCE_ELEMENTS, MIN_DOMAIN_ELEMENTS, clearance, compute_sif, domain_validity
 
 
 def tada_sent(a, W, sigma=1.0):
@@ -191,7 +191,7 @@ def test_kink_open_crack_has_no_note(capsys):
 def test_history_csv_has_sif_validity_columns(tmp_path, a, valid):
     import csv
 
-    from crackkit.api import run
+    from crackkit.app.api import run
 
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", SifDomainWarning)

@@ -12,7 +12,7 @@ import pytest
 
 from crackkit.errors import GeometryError, ParameterError
 from crackkit.problems.sent import SENT
-from crackkit.sweep import grid, sweep
+from crackkit.app.sweep import grid, sweep
 
 
 def _tada(a: float, W: float = 1.0, sigma: float = 1.0) -> float:
@@ -69,7 +69,7 @@ class _Fragile(SENT):
 
 @pytest.fixture
 def fragile():
-    from crackkit.plugins import components
+    from crackkit.plugin.manager import components
 
     comps = components()
     if "sent-fragile" not in comps.problems:
@@ -78,7 +78,7 @@ def fragile():
 
 
 def test_a_failed_job_is_recorded_and_the_others_go_on(tmp_path, fragile):
-    from crackkit.cli import main
+    from crackkit.app.cli import main
 
     buf = io.StringIO()
     with contextlib.redirect_stdout(buf):
@@ -97,7 +97,7 @@ def test_bad_values_are_refused_before_any_work(tmp_path):
     with pytest.raises(ParameterError, match="a=-0.1"):
         sweep("sent", {"a": [0.2, -0.1]}, out=out, scheduler="serial")
     assert not out.exists()
-    from crackkit.cli_run import parse_vary
+    from crackkit.app.cli_run import parse_vary
 
     assert parse_vary(["c=0, 16,32", "E=1"]) == {"c": ["0", "16", "32"], "E": ["1"]}
     with pytest.raises(ParameterError, match="vary"):
@@ -124,7 +124,7 @@ def test_dask_sweep_runs_on_a_local_cluster_of_worker_processes(tmp_path):
 
 
 def test_config_file_holds_the_grid(tmp_path):
-    from crackkit.cli import main
+    from crackkit.app.cli import main
 
     cfg = tmp_path / "s.toml"
     cfg.write_text('problem = "sent"\nsteps = 1\nfields = false\n[vary]\na = [0.25, 0.35]\n')

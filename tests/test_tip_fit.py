@@ -9,18 +9,18 @@ import skfem
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from crackkit import williams
+from crackkit.fracture import williams
 from crackkit.analyses.cohesive_growth import CohesiveOptions, run_cohesive
-from crackkit.criteria.merr import MaximumEnergyReleaseRate
-from crackkit.criteria.msed import MinimumStrainEnergyDensity
-from crackkit.criteria.mts import MaximumTangentialStress
+from crackkit.fracture.criteria.merr import MaximumEnergyReleaseRate
+from crackkit.fracture.criteria.msed import MinimumStrainEnergyDensity
+from crackkit.fracture.criteria.mts import MaximumTangentialStress
 from crackkit.analyses.lefm_growth import tip_states
-from crackkit.lefm import displacement_basis, solve_problem
+from crackkit.fracture.lefm import displacement_basis, solve_problem
 from crackkit.problems import SENT
 from crackkit.problems.center_crack import CenterCrack
 from crackkit.problems.cohesive_inclined import CohesiveInclined
-from crackkit.sif import default_radius
-from crackkit.tipfit import fit_williams, series_displacement
+from crackkit.fracture.sif import default_radius
+from crackkit.fracture.tipfit import fit_williams, series_displacement
 from test_cohesive_growth import CLOSED_FORM_DEG, closed_form_kinks  # the criteria's closed forms
 
 CRITERIA = {"mts": MaximumTangentialStress, "msed": MinimumStrainEnergyDensity, "merr": MaximumEnergyReleaseRate}
@@ -211,7 +211,7 @@ def test_cli_sif_method_fit_matches_tada():
     import json
     import math
 
-    from crackkit.cli import main
+    from crackkit.app.cli import main
 
     buf = io.StringIO()
     with contextlib.redirect_stdout(buf):

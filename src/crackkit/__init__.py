@@ -11,7 +11,7 @@ Plug-ins use :data:`hookimpl` to mark their registration hooks, e.g.::
 from __future__ import annotations
 
 from ._version import __version__
-from .hookspecs import hookimpl
-from .plugins import components
+from .plugin.hookspecs import hookimpl
+from .plugin.manager import components
 
 __all__ = ["hookimpl", "components", "__version__"]

@@ -99,10 +99,10 @@ class CrackkitWarning(UserWarning):
 class SifDomainWarning(CrackkitWarning):
     """A stress intensity factor comes from a domain that does not fit the body.
 
-    Issued by :func:`crackkit.lefm.solve_problem` for each tip whose SIF
+    Issued by :func:`crackkit.fracture.lefm.solve_problem` for each tip whose SIF
     domain (interaction-integral annulus, Williams-fit ring, correlation
     radius) reaches the boundary, a hole, another crack or tip, or holds too
-    few elements (see :func:`crackkit.sif.domain_validity`); the result's
+    few elements (see :func:`crackkit.fracture.sif.domain_validity`); the result's
     ``valid`` is then false and ``reason`` says why. Filter it with
     ``warnings.filterwarnings("ignore", category=SifDomainWarning)``.
     """

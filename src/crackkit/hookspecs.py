@@ -1,39 +1,9 @@
-"""The one hook specification module of crackkit.
+"""Deprecated alias of :mod:`crackkit.plugin.hookspecs` (moved there; this path goes in the next release)."""
+import sys
+import warnings
 
-Every component kind has one registration hook. Built-in components register
-through exactly these hooks (see :mod:`crackkit.builtin`), just as third-party
-plug-ins do through the entry-point group ``crackkit``.
+from .plugin import hookspecs as _moved
 
-A hook implementation receives a :class:`crackkit.registry.Registry` and calls
-``registry.add(cls)`` for each component class it provides. A component class
-has a ``name`` attribute; its parameters are keyword arguments of its
-constructor.
-"""
-from __future__ import annotations
-
-import pluggy
-
-hookspec = pluggy.HookspecMarker("crackkit")
-
-#: Marks a plug-in's hook implementations (also exported as :data:`crackkit.hookimpl`).
-hookimpl = pluggy.HookimplMarker("crackkit")
-
-
-@hookspec
-def crackkit_register_criteria(registry) -> None:
-    """Register kink criteria (classes with ``name`` and ``kink_angle(tip)``)."""
-
-
-@hookspec
-def crackkit_register_cohesive_laws(registry) -> None:
-    """Register traction-separation laws (see :mod:`crackkit.cohesive.base`)."""
-
-
-@hookspec
-def crackkit_register_materials(registry) -> None:
-    """Register material models (see :mod:`crackkit.materials.base`)."""
-
-
-@hookspec
-def crackkit_register_problems(registry) -> None:
-    """Register problems (see :mod:`crackkit.problems.base`)."""
+warnings.warn("crackkit.hookspecs moved to crackkit.plugin.hookspecs; the old path will be removed in the next release",
+              DeprecationWarning, stacklevel=2)
+sys.modules[__name__] = _moved

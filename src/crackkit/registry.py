@@ -141,7 +141,7 @@ _provider: Callable[[], Any] | None = None
 def provide_components(provider: Callable[[], Any]) -> None:
     """Install the function that returns this process's components.
 
-    :mod:`crackkit.plugins` installs :func:`crackkit.plugins.components` when it is
+    :mod:`crackkit.plugin.manager` installs :func:`crackkit.plugin.manager.components` when it is
     imported (importing any part of crackkit imports it, through the package root).
     """
     global _provider
@@ -149,10 +149,10 @@ def provide_components(provider: Callable[[], Any]) -> None:
 
 
 def installed_components() -> Any:
-    """This process's components (:class:`crackkit.plugins.Components`).
+    """This process's components (:class:`crackkit.plugin.manager.Components`).
 
     Problems and models resolve a registered name (``material="neo-hookean"``)
-    through this function rather than importing :mod:`crackkit.plugins`, whose
+    through this function rather than importing :mod:`crackkit.plugin.manager`, whose
     built-in plug-in imports them: the plug-in layer sits above them and hands
     itself down (dependency inversion), so no import runs upward.
 

@@ -269,7 +269,7 @@ class _Writer:
         self._series: list[dict] = []
 
     def row(self, row: dict) -> None:
-        from ..output import _fmt
+        from ..io.writer import _fmt
 
         if self._writer is None:
             self._columns = list(row)
@@ -280,7 +280,7 @@ class _Writer:
         self._csv.flush()
 
     def path(self, cracks: list) -> None:
-        from ..output import write_path
+        from ..io.writer import write_path
 
         write_path(self.out / "path.csv", cracks)
 
@@ -289,8 +289,8 @@ class _Writer:
             return
         import meshio
 
-        from ..fields import vertex_displacement
-        from ..output import _von_mises
+        from ..fem.fields import vertex_displacement
+        from ..io.writer import _von_mises
 
         folder = self.out / "fields"
         folder.mkdir(exist_ok=True)
@@ -320,7 +320,7 @@ class _Writer:
             json.dumps({"file-series-version": "1.0", "files": self._series}, indent=1))
 
     def finish(self, result: CohesiveResult) -> None:
-        from ..runfiles import write_summary
+        from ..io.runfiles import write_summary
 
         if self._csv is not None:
             self._csv.close()
@@ -370,7 +370,7 @@ def plot_cohesive(out: Path, result: CohesiveResult) -> None:
     plt.close(fig)
 
     if result.model is not None:
-        from ..output import path_title, plot_path
+        from ..io.writer import path_title, plot_path
 
         plot_path(out / "path.png", result.model.cmesh.mesh, result.paths,
                   path_title(result.problem, "cohesive path", result.options.criterion if result.grows else None))
@@ -745,7 +745,7 @@ def run_cohesive(problem: Any, *, out: str | Path | None = None, progress: Calla
     except _Stop as stop_:
         result.stop_reason = stop_.reason
     except BaseException as exc:  # an error or Ctrl-C: keep the steps done, say why and where in summary.json
-        from ..runfiles import stop_reason
+        from ..io.runfiles import stop_reason
 
         result.stop_reason = stop_reason(exc, f"step {counters['step']}")
         result.insertions, result.increments = counters["insertions"], counters["increments"]

@@ -143,7 +143,7 @@ class ContactWriter:
     def finish(self, summary: dict) -> None:
         if self._csv is not None:
             self._csv.close()
-        from ..runfiles import write_summary
+        from ..io.runfiles import write_summary
 
         write_summary(self.out, summary)
 
@@ -175,7 +175,7 @@ def run_contact(problem: Any, *, out: Any = None, progress: Any = None, steps: i
                     seat_substeps=getattr(setup, "seat_substeps", 0))
     except BaseException as exc:  # an error or Ctrl-C: keep the steps done, say why and where in summary.json
         if writer is not None:
-            from ..runfiles import stop_reason
+            from ..io.runfiles import stop_reason
 
             done = writer.result.steps if writer.result is not None else []
             part = writer.result.summary() if done else {"steps": 0}

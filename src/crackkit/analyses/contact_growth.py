@@ -32,7 +32,7 @@ The loop
    at the onset.
 3. At onset the criterion reads ``K_I``, ``K_II`` at the cohesive tip
    from a least-squares fit of Williams' expansion (orders -3..7, both
-   modes, :func:`crackkit.tipfit.fit_williams`) to the body's displacements
+   modes, :func:`crackkit.fracture.tipfit.fit_williams`) to the body's displacements
    in an annulus ``r_in <= r <= r_out`` (``sif_method="fit"``, the default;
    criteria created with ``source="k"``). :func:`fit_radii`: ``r_in =
    max(2 l_load, 3 h_tip)`` (``l_load``: the loaded, not fully broken,
@@ -45,7 +45,7 @@ The loop
    used: it is not valid when the tool loads the crack faces (the needle
    does); the fit only needs traction-free faces in the annulus.
    ``sif_method="none"`` gives the former behaviour: no K, the criteria read
-   the FE stress at ``r_c`` (a :class:`~crackkit.fields.FESampler`,
+   the FE stress at ``r_c`` (a :class:`~crackkit.fem.fields.FESampler`,
    ``source="fields"``). The fit's annulus, K and T are recorded with each
    kink (``fit_*``).
 
@@ -236,12 +236,12 @@ def tip_state(body: Any, u_body: np.ndarray, path: Any, end: int, *, stress: np.
               sif_method: str = "none", radii: tuple[float, float] | None = None, ci: Any = None,
               d_boundary: float = math.inf, d_contact: float = math.inf, h_tip: float | None = None,
               info: dict | None = None) -> Any:
-    """The :class:`~crackkit.tip.TipState` at the cohesive tip ``path.tip(end)``.
+    """The :class:`~crackkit.fracture.tip.TipState` at the cohesive tip ``path.tip(end)``.
 
-    Always with an :class:`~crackkit.fields.FESampler` of the FE stress (for
+    Always with an :class:`~crackkit.fem.fields.FESampler` of the FE stress (for
     criteria with ``source="fields"``). ``sif_method="none"``: ``K_I = K_II =
     0`` (only field criteria can use the state). ``sif_method="fit"``:
-    ``K_I``, ``K_II`` from :func:`crackkit.tipfit.fit_williams` on the
+    ``K_I``, ``K_II`` from :func:`crackkit.fracture.tipfit.fit_williams` on the
     displacements in the annulus :func:`fit_radii` (``radii``, or from the
     :func:`loaded_length` of the interface ``ci``, the element size
     ``h_tip`` and the distances ``d_boundary``, ``d_contact``); ``info``
@@ -249,8 +249,8 @@ def tip_state(body: Any, u_body: np.ndarray, path: Any, end: int, *, stress: np.
     ``points`` of the fit. A failed fit raises.
     """
     from ..errors import ParameterError
-    from ..fields import FESampler, nodal_stress
-    from ..tip import TipState
+    from ..fem.fields import FESampler, nodal_stress
+    from ..fracture.tip import TipState
 
     if sif_method not in ("none", "fit"):
         raise ParameterError("sif_method", sif_method, "none or fit")
@@ -263,7 +263,7 @@ def tip_state(body: Any, u_body: np.ndarray, path: Any, end: int, *, stress: np.
     sampler = FESampler(body.skmesh, stress, pos, direction)
     K_I = K_II = 0.0
     if sif_method == "fit":
-        from ..tipfit import fit_williams
+        from ..fracture.tipfit import fit_williams
 
         l_load = loaded_length(ci, end) if ci is not None else float("nan")
         if radii is None:
@@ -545,7 +545,7 @@ def grow_contact(problem: Any, *, out: str | Path | None = None, progress: Calla
         Write the PNG files.
     sif_method : {"fit", "none"}
         ``"fit"`` (default): ``K_I``, ``K_II`` at the cohesive tip from the
-        Williams fit (:func:`crackkit.tipfit.fit_williams`) in the annulus
+        Williams fit (:func:`crackkit.fracture.tipfit.fit_williams`) in the annulus
         :func:`fit_radii`, criteria driven by K (``source="k"``). ``"none"``:
         no K, the criteria read the FE stress at ``r_c`` (``source="fields"``;
         the behaviour before the fit).
@@ -558,7 +558,7 @@ def grow_contact(problem: Any, *, out: str | Path | None = None, progress: Calla
     ContactGrowthResult
     """
     from ..cohesive.insertion import kink, make_criteria
-    from ..fields import nodal_stress
+    from ..fem.fields import nodal_stress
 
     for need in ("growing_cracks", "contact_setup"):
         if not callable(getattr(problem, need, None)):
@@ -817,7 +817,7 @@ def grow_contact(problem: Any, *, out: str | Path | None = None, progress: Calla
     except _Stop as stop:
         result.stop_reason = stop.reason
     except BaseException as exc:  # an error or Ctrl-C: keep the rows done, say why and where in summary.json
-        from ..runfiles import stop_reason
+        from ..io.runfiles import stop_reason
 
         result.stop_reason = stop_reason(exc, f"row {counters['row']}")
         result.insertions, result.steps, result.cutbacks = (counters["insertions"], counters["steps"],
@@ -852,7 +852,7 @@ class _Writer:
         self._w = None
 
     def row(self, r: dict) -> None:
-        from ..output import _fmt
+        from ..io.writer import _fmt
 
         if self._w is None:
             self._f = open(self.out / "history.csv", "w", newline="")
@@ -862,8 +862,8 @@ class _Writer:
         self._f.flush()
 
     def finish(self, result: ContactGrowthResult, model: ContactModel | None, plots: bool) -> None:
-        from ..output import path_title, plot_path, write_path
-        from ..runfiles import write_summary
+        from ..io.writer import path_title, plot_path, write_path
+        from ..io.runfiles import write_summary
 
         if self._f is not None:
             self._f.close()

@@ -28,13 +28,13 @@ from typing import Callable
 
 import numpy as np
 
-from ..criteria.base import critical_load_factor
+from ..fracture.criteria.base import critical_load_factor
 from ..errors import GeometryError, ParameterError
-from ..fields import FESampler, nodal_stress
+from ..fem.fields import FESampler, nodal_stress
 from ..geometry import CrackPath
-from ..lefm import LinearSolution, solve_problem
-from ..runfiles import stop_reason
-from ..tip import TipState
+from ..fracture.lefm import LinearSolution, solve_problem
+from ..io.runfiles import stop_reason
+from ..fracture.tip import TipState
 from ..validate import boolean, integer, number
 
 
@@ -144,7 +144,7 @@ def grow(problem, options: GrowthOptions, *, writer=None, progress: Callable | N
     problem : Problem
     options : GrowthOptions
     writer : optional
-        Receives each step as it happens (see :class:`crackkit.output.RunWriter`).
+        Receives each step as it happens (see :class:`crackkit.io.writer.RunWriter`).
     progress : callable, optional
         ``progress(step, total, message)``.
     """
@@ -302,12 +302,12 @@ def run_lefm_growth(problem, *, criterion: str | None = None, criteria=(), crite
     """The ``lefm-growth`` analysis: :func:`grow` with its options checked and its files written to ``out``.
 
     ``criterion`` defaults to ``mts`` and ``steps`` to 10 growth steps. ``out``
-    is checked before any work (:func:`crackkit.runfiles.check_out`); a run that
+    is checked before any work (:func:`crackkit.io.runfiles.check_out`); a run that
     stops part-way writes ``summary.json`` saying where and why
-    (:func:`crackkit.runfiles.summary_on_stop`). See :func:`crackkit.api.run`.
+    (:func:`crackkit.io.runfiles.summary_on_stop`). See :func:`crackkit.api.run`.
     """
-    from ..output import RunWriter
-    from ..runfiles import check_out, summary_on_stop
+    from ..io.writer import RunWriter
+    from ..io.runfiles import check_out, summary_on_stop
 
     opts = GrowthOptions(criterion=criterion or "mts", criteria=tuple(criteria or ()),
                          criterion_parameters=dict(criterion_parameters or {}),

@@ -27,7 +27,7 @@ from typing import Any
 import numpy as np
 
 from .base import register_analysis
-from ..jsonio import dump_json
+from ..io.jsonio import dump_json
 from ..validate import boolean, integer
 
 __all__ = ["StaticResult", "static_analysis", "solve_static"]
@@ -79,7 +79,7 @@ def solve_static(problem, *, steps: int | None = None):
     -------
     (ContinuumModel, ContinuumResult, mesh, points)
     """
-    from ..lefm import apply_boundary_conditions
+    from ..fracture.lefm import apply_boundary_conditions
     from ..continuum.model import ContinuumModel
     from ..continuum.newton import solve
 

@@ -11,8 +11,8 @@ around the cohesive tip and picks the direction of the next segment:
 * :func:`criticality` measures how far a point is along its law: below 1 the
   point is on its undamaged branch (``kappa / delta_onset``, i.e. the
   traction over the strength), 1 at onset, 2 when broken;
-* :func:`tip_state` builds a :class:`crackkit.tip.TipState` at the cohesive
-  tip with an :class:`crackkit.fields.FESampler` of the finite-element stress
+* :func:`tip_state` builds a :class:`crackkit.fracture.tip.TipState` at the cohesive
+  tip with an :class:`crackkit.fem.fields.FESampler` of the finite-element stress
   (for criteria created with ``source="fields"`` and ``r_c``) and ``K_I``,
   ``K_II`` from the interaction integral around it (for criteria that only
   know K: MERR, or any criterion with ``source="k"``). The domain of the
@@ -32,7 +32,7 @@ around the cohesive tip and picks the direction of the next segment:
 ``tip_state(..., sif_method="fit")`` reads K_I, K_II instead from a
 least-squares fit of Williams' expansion (with Laurent terms) to the
 displacements in an annulus beyond the cohesive zone (:func:`fit_radii`,
-:func:`crackkit.tipfit.fit_williams`), which needs no traction-free faces
+:func:`crackkit.fracture.tipfit.fit_williams`), which needs no traction-free faces
 inside it: on ``cohesive-inclined`` (beta 30 and 45 deg) its MTS, MSED and
 MERR kinks agree with LEFM within 0.02 deg at both tips.
 """
@@ -43,7 +43,7 @@ from typing import Any
 
 import numpy as np
 
-from ..tip import TipState
+from ..fracture.tip import TipState
 from .base import UncoupledLaw
 
 __all__ = ["criticality", "leading_point", "leading_criticality", "tip_state", "make_criteria",
@@ -146,7 +146,7 @@ def fit_radii(model: Any, index: int, end: int, radii: tuple[float, float] | Non
 
     Default: ``r_in = max(2 l_c, 3 h_tip)`` with ``l_c`` the
     :func:`cohesive_length` (the faces' loaded part) and ``r_out = 4 r_in``,
-    capped at half the :func:`crackkit.sif.clearance` (the distance to the
+    capped at half the :func:`crackkit.fracture.sif.clearance` (the distance to the
     boundary, holes, other tips and other cracks; then ``r_in <= r_out / 2``). Measured on ``cohesive-inclined`` (first kink,
     ``l_c = a_cz = 0.002``, orders -3..7): ``(2, 8) l_c`` gives the LEFM kinks
     within 0.03 deg, ``(1, 4) l_c`` within 0.5 deg, ``(0.5, 2) l_c`` (inside
@@ -159,7 +159,7 @@ def fit_radii(model: Any, index: int, end: int, radii: tuple[float, float] | Non
     cmesh = model.cmesh
     r_in = max(2.0 * cohesive_length(model, index, end), 3.0 * float(cmesh.h_tip))
     r_out = 4.0 * r_in
-    from ..sif import clearance
+    from ..fracture.sif import clearance
 
     d = clearance(cmesh, index, end).distance  # the SIF domains' rule: boundary, holes, other tips and cracks
     r_out = min(r_out, 0.5 * d)
@@ -187,16 +187,16 @@ def tip_state(model: Any, u: np.ndarray, index: int, end: int, *, stress: np.nda
     sif_method : {"interaction", "fit"}
         How K_I, K_II are read: the domain interaction integral (default), or
         the least-squares fit of Williams' expansion to the displacements in
-        an annulus beyond the cohesive zone (:func:`crackkit.tipfit.fit_williams`,
+        an annulus beyond the cohesive zone (:func:`crackkit.fracture.tipfit.fit_williams`,
         annulus :func:`fit_radii`), which needs no traction-free face inside
         the annulus' hole. A failed computation gives K = 0 (the record only).
     radii : (float, float), optional
         ``(r_in, r_out)`` of the fit (default :func:`fit_radii`).
     """
     from ..errors import ParameterError
-    from ..fields import FESampler
-    from ..sif import compute_sif
-    from ..tipfit import fit_williams
+    from ..fem.fields import FESampler
+    from ..fracture.sif import compute_sif
+    from ..fracture.tipfit import fit_williams
 
     if sif_method not in ("interaction", "fit"):
         raise ParameterError("sif_method", sif_method, "interaction or fit")

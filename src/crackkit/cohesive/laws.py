@@ -388,5 +388,5 @@ class BilinearMixed(CohesiveLaw):
         return 2.0 * self.Gc_II / self.tau_max
 
 
-#: the laws registered by :mod:`crackkit.builtin`
+#: the laws registered by :mod:`crackkit.plugin.builtin`
 BUILTIN_LAWS: tuple[type, ...] = (Bilinear, Exponential, Trapezoidal, BilinearMixed)

@@ -1,6 +1,6 @@
 """A linear elastic body with cohesive interfaces on (parts of) its crack faces.
 
-:class:`CohesiveModel` couples the P2 small-strain bulk of :mod:`crackkit.lefm`
+:class:`CohesiveModel` couples the P2 small-strain bulk of :mod:`crackkit.fracture.lefm`
 with one :class:`~crackkit.cohesive.interface.CohesiveInterface` per crack on
 the crack faces outside the crack's traction-free part, and provides what the
 generic Newton solver (:class:`crackkit.solvers.nonlinear.NewtonSolver`)
@@ -213,7 +213,7 @@ class CohesiveModel:
 
     def __init__(self, cmesh: CrackMesh, material: Any, law: Any, cracks: Sequence[CohesiveCrack], bcs: list,
                  *, thickness: float = 1.0, order: int = 2, quadrature: str = "lobatto", viscosity: float = 0.0):
-        from ..lefm import dirichlet, displacement_basis, load_vector, stiffness
+        from ..fracture.lefm import dirichlet, displacement_basis, load_vector, stiffness
 
         self.cmesh = cmesh
         self.material = material.linearized() if hasattr(material, "linearized") else material
@@ -417,8 +417,8 @@ class CohesiveModel:
                 "dissipated": (ci.law.dissipated_energy(st) * np.ones_like(ci.weights)).ravel()}
 
     def stress(self, u: np.ndarray) -> np.ndarray:
-        """Vertex stresses (sxx, syy, sxy), the nodal averages of :func:`crackkit.fields.nodal_stress`."""
-        from ..fields import nodal_stress
+        """Vertex stresses (sxx, syy, sxy), the nodal averages of :func:`crackkit.fem.fields.nodal_stress`."""
+        from ..fem.fields import nodal_stress
 
         return nodal_stress(self.basis, u, self.material)
 

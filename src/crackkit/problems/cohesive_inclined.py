@@ -22,7 +22,7 @@ class CohesiveInclined(Problem):
 
     With a process zone small compared with ``a`` the first kink should be
     the LEFM kink of the same criterion for the traction-free crack
-    (:meth:`cracks` is that crack alone, so ``crackkit.lefm.solve_problem(problem)``
+    (:meth:`cracks` is that crack alone, so ``crackkit.fracture.lefm.solve_problem(problem)``
     solves the LEFM configuration):
     the straight cohesive extension keeps the crack's inclination, hence its
     mode mixity. The cohesive zone length is estimated as Hillerborg's

@@ -140,7 +140,7 @@ class NeedleSetup:
         return (LinearElastic(self.E_gel, self.nu_gel, "strain"), LinearElastic(self.E_needle, self.nu_needle, "strain"))
 
     def cohesive_law(self):
-        from crackkit.plugins import components
+        from crackkit.plugin.manager import components
 
         return components().cohesive_laws.create(self.law, Gc=self.Gc, sigma_max=self.sigma_max)
 

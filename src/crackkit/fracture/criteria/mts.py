@@ -5,7 +5,7 @@ import math
 
 import numpy as np
 
-from ..errors import SolverError
+from ...errors import SolverError
 from ..tip import TipState
 from ._search import CircleField, contact_k, extremum_from_values, source_params
 from .base import Criterion

@@ -9,8 +9,8 @@ so re-assembling with new moduli only recomputes values.
 Typical use::
 
     import skfem
-    from crackkit.assembly import ElasticityAssembler, boundary_dofs, solve_linear
-    from crackkit.materials import LinearElastic
+    from .assembly import ElasticityAssembler, boundary_dofs, solve_linear
+    from ..materials import LinearElastic
 
     mesh = skfem.MeshTri.init_tensor(np.linspace(0, 1, 41), np.linspace(0, 1, 41))
     basis = skfem.Basis(mesh, skfem.ElementVector(skfem.ElementTriP2()), intorder=2)
@@ -31,9 +31,9 @@ import numpy as np
 import scipy.sparse as sp
 import skfem
 
-from .errors import GeometryError, ParameterError
-from .solvers.linear import Factorization, factorize
-from .solvers.linear import _upper_with_diagonal as _upper_triangle
+from ..errors import GeometryError, ParameterError
+from ..solvers.linear import Factorization, factorize
+from ..solvers.linear import _upper_with_diagonal as _upper_triangle
 
 __all__ = [
     "ElasticityAssembler",

@@ -3,7 +3,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..errors import SolverError
+from ...errors import SolverError
 from ..tip import TipState
 from ._search import TINY_MIXITY, canonical_k, contact_k, extremum_from_derivative, source_params
 from .base import Criterion

@@ -20,7 +20,7 @@ from __future__ import annotations
 import math
 
 from ..tip import TipState
-from ..validate import number
+from ...validate import number
 
 
 class Criterion:

@@ -13,7 +13,7 @@ with, for ``h = n/2`` and ``s = (-1)^n``,
   ``f^II_y = -(kappa - h + s) cos(h t) - h cos((h - 2) t)``.
 
 Then ``K_I = sqrt(2 pi) a_1``, ``K_II = sqrt(2 pi) b_1`` (crackkit's sign:
-the ``n = 1`` terms are :func:`crackkit.williams.displacement`), ``T = 4 a_2``;
+the ``n = 1`` terms are :func:`crackkit.fracture.williams.displacement`), ``T = 4 a_2``;
 ``n = 0`` and the mode-II ``n = 2`` term are the rigid motions. Every term is
 traction-free on ``theta = +-pi`` and in equilibrium (checked term by term in
 ``tests/test_tip_fit.py``).
@@ -52,8 +52,8 @@ from dataclasses import dataclass
 import numpy as np
 import skfem
 
-from .errors import ParameterError
-from .geometry import sides_of_path
+from ..errors import ParameterError
+from ..geometry import sides_of_path
 
 __all__ = ["WilliamsFit", "series_displacement", "fit_williams", "DEFAULT_ORDERS"]
 

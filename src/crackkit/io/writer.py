@@ -11,7 +11,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .fields import nodal_stress, vertex_displacement
+from ..fem.fields import nodal_stress, vertex_displacement
 from .jsonio import jsonable
 
 

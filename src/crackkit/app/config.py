@@ -5,7 +5,7 @@ import sys
 from pathlib import Path
 from typing import Any
 
-from .errors import ParameterError, did_you_mean
+from ..errors import ParameterError, did_you_mean
 
 if sys.version_info >= (3, 11):
     import tomllib

@@ -28,7 +28,7 @@ def map_jobs(fn: Callable, jobs: Iterable, *, workers: int | None = None, schedu
         try:
             from distributed import Client
         except ImportError:
-            from .errors import ParameterError
+            from ..errors import ParameterError
 
             raise ParameterError("scheduler", "dask", "installed Dask: pip install 'crackkit[dask]'") from None
 
@@ -36,7 +36,7 @@ def map_jobs(fn: Callable, jobs: Iterable, *, workers: int | None = None, schedu
             futures = client.map(fn, jobs, pure=False)
             return client.gather(futures)
     if scheduler != "process":
-        from .errors import ParameterError
+        from ..errors import ParameterError
 
         raise ParameterError("scheduler", scheduler, "process, dask or serial")
     n = min(len(jobs), workers or os.cpu_count() or 1)
@@ -66,7 +66,7 @@ def iter_jobs(fn: Callable, jobs: Iterable, *, workers: int | None = None, sched
             from distributed import Client
             from distributed import as_completed as dask_completed
         except ImportError:
-            from .errors import ParameterError
+            from ..errors import ParameterError
 
             raise ParameterError("scheduler", "dask", "installed Dask: pip install 'crackkit[dask]'") from None
         with Client(address) if address else Client(processes=True, n_workers=workers or os.cpu_count()) as client:
@@ -76,7 +76,7 @@ def iter_jobs(fn: Callable, jobs: Iterable, *, workers: int | None = None, sched
                 yield index[fut.key], fut.result()
         return
     if scheduler != "process":
-        from .errors import ParameterError
+        from ..errors import ParameterError
 
         raise ParameterError("scheduler", scheduler, "process, dask or serial")
     n = min(len(jobs), workers or os.cpu_count() or 1)

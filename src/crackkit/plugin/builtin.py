@@ -6,7 +6,7 @@ from .hookspecs import hookimpl
 
 @hookimpl
 def crackkit_register_criteria(registry) -> None:
-    from .criteria import merr, msed, mts
+    from ..fracture.criteria import merr, msed, mts
 
     registry.add(mts.MaximumTangentialStress)
     registry.add(msed.MinimumStrainEnergyDensity)
@@ -16,7 +16,7 @@ def crackkit_register_criteria(registry) -> None:
 @hookimpl
 def crackkit_register_cohesive_laws(registry) -> None:
     try:
-        from .cohesive import laws
+        from ..cohesive import laws
     except ImportError:  # cohesive engine not built yet
         return
     for cls in laws.BUILTIN_LAWS:
@@ -25,7 +25,7 @@ def crackkit_register_cohesive_laws(registry) -> None:
 
 @hookimpl
 def crackkit_register_materials(registry) -> None:
-    from .materials import BUILTIN_MATERIALS
+    from ..materials import BUILTIN_MATERIALS
 
     for cls in BUILTIN_MATERIALS:
         registry.add(cls)
@@ -33,7 +33,7 @@ def crackkit_register_materials(registry) -> None:
 
 @hookimpl
 def crackkit_register_problems(registry) -> None:
-    from .problems import BUILTIN_PROBLEMS
+    from ..problems import BUILTIN_PROBLEMS
 
     for cls in BUILTIN_PROBLEMS:
         registry.add(cls)

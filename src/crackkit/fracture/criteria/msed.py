@@ -5,9 +5,9 @@ import math
 
 import numpy as np
 
-from ..errors import ParameterError, SolverError
+from ...errors import ParameterError, SolverError
 from ..tip import TipState
-from ..validate import number
+from ...validate import number
 from ._search import (TINY_MIXITY, CircleField, canonical_k, contact_k,
                       extremum_from_derivative, extremum_from_values, source_params)
 from .base import Criterion

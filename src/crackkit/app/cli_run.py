@@ -6,8 +6,8 @@ import time
 
 from .config import load_config, parse_set
 from .api import build_problem
-from .errors import OutputFolderError, ParameterError
-from .jsonio import dump_json
+from ..errors import OutputFolderError, ParameterError
+from ..io.jsonio import dump_json
 
 
 class ProgressBar:
@@ -115,14 +115,14 @@ def _is_number(s: str) -> bool:
 
 def _overwrite(args, cfg: dict) -> bool:
     """``--overwrite``, or ``overwrite = true`` in the config file."""
-    from .validate import boolean
+    from ..validate import boolean
 
     return bool(getattr(args, "overwrite", False)) or boolean("overwrite", cfg.get("overwrite", False))
 
 
 def _out_checked(args, cfg: dict, out: str) -> bool:
-    """Check the output folder before any work starts (:func:`crackkit.runfiles.check_out`); the overwrite flag."""
-    from .runfiles import check_out
+    """Check the output folder before any work starts (:func:`crackkit.io.runfiles.check_out`); the overwrite flag."""
+    from ..io.runfiles import check_out
 
     overwrite = _overwrite(args, cfg)
     check_out(out, overwrite=overwrite, key="--out" if args.out else "out")
@@ -136,14 +136,14 @@ def cmd_run(args) -> int:
     name, problem = build_problem(args.problem, cfg, parse_set(args.set))
     kw = _options(args, cfg)
     out = args.out or cfg.get("out") or str(default_out(name))
-    from .analyses.base import get_analysis
-    from .runfiles import summary_on_stop
+    from ..analyses.base import get_analysis
+    from ..io.runfiles import summary_on_stop
 
     kind = getattr(problem, "analysis", "lefm-growth")
     analysis = get_analysis(kind)
     if kind == "lefm-growth":
         # validate everything before any work starts
-        from .analyses.lefm_growth import GrowthOptions
+        from ..analyses.lefm_growth import GrowthOptions
 
         GrowthOptions(**{k: v for k, v in kw.items() if k in GrowthOptions.__dataclass_fields__}).checked()
         kw["overwrite"] = _out_checked(args, cfg, out)  # api.run checks again: the same answer
@@ -169,7 +169,7 @@ def cmd_compare(args) -> int:
     kw = _options(args, cfg)
     crits = list(kw.pop("criteria", ()) or ("mts", "msed", "merr"))
     kw.pop("criterion", None)
-    from .analyses.lefm_growth import GrowthOptions
+    from ..analyses.lefm_growth import GrowthOptions
 
     for c in crits:
         GrowthOptions(criterion=c, **{k: v for k, v in kw.items() if k in GrowthOptions.__dataclass_fields__}).checked()

@@ -19,7 +19,7 @@ def nodal_stress(basis: skfem.Basis, u: np.ndarray, material, pressure: np.ndarr
     eps = 0.5 * (g + np.swapaxes(g, 0, 1))
     sig = material.stress(eps)
     if pressure is not None:
-        from .materials.base import volumetric_modulus
+        from ..materials.base import volumetric_modulus
 
         pq = skfem.Basis(mesh, skfem.ElementTriP1(), quadrature=basis.quadrature).interpolate(pressure)
         corr = np.asarray(pq) - volumetric_modulus(material) * (eps[0, 0] + eps[1, 1])

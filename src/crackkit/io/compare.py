@@ -30,7 +30,7 @@ def write_comparison(out: Path, problem: str, results: list[dict]):
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    from .output import path_figsize, setup_path_axes
+    from .writer import path_figsize, setup_path_axes
 
     pts = [np.asarray(p, float).reshape(-1, 2) for r in results for p in r["paths"]]
     fig, ax = plt.subplots(figsize=path_figsize(np.vstack(pts) if pts else np.zeros((0, 2))))

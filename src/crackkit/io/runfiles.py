@@ -22,7 +22,7 @@ from contextlib import contextmanager
 from pathlib import Path
 from typing import Any, Iterator
 
-from .errors import OutputFolderError
+from ..errors import OutputFolderError
 from .jsonio import jsonable as _jsonable
 
 __all__ = ["OUTPUT_FILES", "check_out", "clear_outputs", "stop_reason", "write_summary", "summary_on_stop"]
@@ -212,7 +212,7 @@ def summary_on_stop(out: str | Path | None, problem: Any) -> Iterator[None]:
     except BaseException as exc:
         folder = None if out is None else Path(out)
         if folder is not None and folder.is_dir() and not (folder / "summary.json").exists():
-            from ._version import __version__
+            from .._version import __version__
 
             done = last_step(folder)
             try:

@@ -36,9 +36,9 @@ from typing import Callable
 import numpy as np
 from scipy.optimize import brentq, minimize_scalar
 
-from ..errors import ParameterError
+from ...errors import ParameterError
 from ..tip import TipState
-from ..validate import choice, number
+from ...validate import choice, number
 
 #: Accepted values of the ``source`` keyword.
 SOURCES = ("k", "fields")

@@ -12,7 +12,7 @@ One declaration drives validation, ``crackkit show`` and ``docs/problems.md``:
   description and range from the class's numpydoc ``Parameters`` section
   (the first entry along the MRO that is not a "See ..." reference).
 
-``python -m crackkit.paramdoc docs/problems.md`` rewrites the generated
+``python -m crackkit.app.paramdoc docs/problems.md`` rewrites the generated
 blocks of the problem reference (``--check``: exit 1 if they are stale);
 ``crackkit show --markdown NAME`` prints one table.
 """
@@ -24,12 +24,12 @@ import sys
 from pathlib import Path
 from typing import Any, Sequence
 
-from .errors import ParameterError
+from ..errors import ParameterError
 
 __all__ = ["KINDS", "resolve_kind", "find_component", "parameter_table", "markdown_table", "text_table",
            "render_problems_doc", "main"]
 
-#: user-facing kind -> registry attribute of :class:`crackkit.plugins.Components`
+#: user-facing kind -> registry attribute of :class:`crackkit.plugin.manager.Components`
 KINDS: dict[str, str] = {"criterion": "criteria", "law": "cohesive_laws", "material": "materials",
                          "problem": "problems"}
 
@@ -37,7 +37,7 @@ _ALIASES = {**{k: k for k in KINDS}, **{v: k for k, v in KINDS.items()}, "cohesi
             "cohesive_law": "law", "laws": "law"}
 
 #: markers of a generated block in a Markdown file
-BEGIN = "<!-- BEGIN parameters {name} (generated: python -m crackkit.paramdoc docs/problems.md) -->"
+BEGIN = "<!-- BEGIN parameters {name} (generated: python -m crackkit.app.paramdoc docs/problems.md) -->"
 END = "<!-- END parameters {name} -->"
 _BLOCK = re.compile(r"<!-- BEGIN parameters (?P<name>[\w.-]+) .*?-->\n.*?<!-- END parameters (?P=name) -->",
                     re.S)
@@ -67,8 +67,8 @@ def find_component(name: str, kind: str | None = None) -> tuple[str, type]:
     ParameterError
         When the name is registered in more than one kind and ``kind`` is not given.
     """
-    from .errors import UnknownNameError
-    from .plugins import components
+    from ..errors import UnknownNameError
+    from ..plugin.manager import components
 
     comps = components()
     if kind is not None:
@@ -117,7 +117,7 @@ def parameter_table(kind: str, name: str) -> list[dict[str, Any]]:
 
 def component_parameters(cls: type) -> list[dict[str, Any]]:
     """The parameter rows of a component class (see :func:`parameter_table`)."""
-    from .problems.base import Param
+    from ..problems.base import Param
 
     declared = getattr(cls, "parameters", None)
     if isinstance(declared, dict) and all(isinstance(p, Param) for p in declared.values()):
@@ -126,7 +126,7 @@ def component_parameters(cls: type) -> list[dict[str, Any]]:
 
 
 def _param_row(key: str, p: Any) -> dict[str, Any]:
-    from .problems.base import _kind_of
+    from ..problems.base import _kind_of
 
     kind = p.kind or ("str" if p.choices is not None else _kind_of(p.default))
     if p.choices is not None:
@@ -288,10 +288,10 @@ def render_problems_doc(text: str) -> str:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    """``python -m crackkit.paramdoc [--check] FILE...``: regenerate (or check) the parameter blocks."""
+    """``python -m crackkit.app.paramdoc [--check] FILE...``: regenerate (or check) the parameter blocks."""
     import argparse
 
-    p = argparse.ArgumentParser(prog="python -m crackkit.paramdoc", description=main.__doc__,
+    p = argparse.ArgumentParser(prog="python -m crackkit.app.paramdoc", description=main.__doc__,
                                 formatter_class=argparse.ArgumentDefaultsHelpFormatter)
     p.add_argument("files", nargs="+", help="Markdown files with generated parameter blocks")
     p.add_argument("--check", action="store_true", help="only report stale files (exit 1), do not write")
