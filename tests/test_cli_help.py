@@ -268,3 +268,18 @@ def test_progress_bar_writes_plain_lines_when_not_a_terminal():
     bar(2, 2)
     assert tty.getvalue().count("\r") == 2 and tty.getvalue().endswith("\n")
     assert np.isfinite(bar.t0)
+
+
+def test_a_reader_that_goes_away_is_not_an_error(monkeypatch, capsys):
+    """``crackkit show NAME | head``: the closed pipe ends the command quietly, exit 0."""
+    import io
+
+    from crackkit.app.cli import main
+
+    class ClosedPipe(io.StringIO):
+        def write(self, s):
+            raise BrokenPipeError(32, "Broken pipe")
+
+    monkeypatch.setattr("sys.stdout", ClosedPipe())
+    assert main(["show", "sent"]) == 0
+    assert capsys.readouterr().err == ""

@@ -40,9 +40,9 @@ def test_indentation_reaches_the_depth_with_the_energy_balance(runs):
         assert res.converged and res.steps[-1].t == pytest.approx(1.0), key
         err = np.array([r.energy_error for r in res.steps])
         t = np.array([r.t for r in res.steps])
-        # once the notch flanks have engaged (measured <= 0.21 %); the first steps (contact pressure rising
-        # from zero inside a step, W_ext still tiny) were measured at up to 1.6-2.4 % and falling
-        assert np.all(err[t >= 0.25] < 0.01), (key, err.max())
+        # once the notch flanks have engaged (measured 0.14-0.21 %); the first steps (contact pressure rising
+        # from zero inside a step, W_ext still tiny) were measured at up to 1.6 % and falling
+        assert np.all(err[t >= 0.25] < 5e-3), (key, err.max())
         assert np.all(err < 0.04), (key, err.max())   # measured 1.6 % (c = 8 mm left, first step)
         last = res.steps[-1]
         assert last.W_ext > 0 and last.U_f > 0                  # friction dissipates while the tip slides in
@@ -53,7 +53,7 @@ def test_indentation_reaches_the_depth_with_the_energy_balance(runs):
 def test_symmetric_tip_has_no_lateral_force(runs):
     _, res = runs["sym"]
     f = res.steps[-1].pairs["gel-needle"]
-    assert abs(f["fx"]) < 2e-3 * abs(f["fy"])                   # mesh asymmetry only
+    assert abs(f["fx"]) < 1e-4 * abs(f["fy"])                   # mesh asymmetry only (measured 2.6e-5)
 
 
 def test_bevelled_tip_is_pushed_away_from_its_bevel_and_the_mirror_reverses_it(runs):
@@ -61,7 +61,6 @@ def test_bevelled_tip_is_pushed_away_from_its_bevel_and_the_mirror_reverses_it(r
     fr = runs["right"][1].steps[-1].pairs["gel-needle"]
     assert fl["fx"] > 2e-3 * abs(fl["fy"])                      # the left segment leads: pushed to +x
     assert fr["fx"] < -2e-3 * abs(fr["fy"])
-    # mirror image, re-meshed: the lateral force is ~1 % of the push, so mesh noise shows (measured 2 %;
-    # 18 % on a finer mesh where it is 0.3 % of the push)
+    # mirror image, re-meshed: the lateral force is ~1 % of the push, so the remeshing noise shows
     assert fr["fx"] == pytest.approx(-fl["fx"], rel=0.3)   # measured -18.6 % (fx 0.93 / 0.76 % of the push)
-    assert fr["fy"] == pytest.approx(fl["fy"], rel=0.05)
+    assert fr["fy"] == pytest.approx(fl["fy"], rel=5e-3)   # measured 0.17 %

@@ -275,3 +275,29 @@ def test_sigint_to_a_running_crackkit_run(tmp_path):
     s = _summary(out)
     assert s["stop_reason"] == "interrupted" and s["last_step"] == max(_steps(out)) >= 1
     assert (out / "path.png").exists() and (out / "sif_angles.png").exists()
+
+
+def test_interrupted_compare_writes_the_table_of_what_finished(tmp_path, monkeypatch):
+    """Ctrl-C during the second of two compared runs: compare.csv/json hold the first and say why the other is missing."""
+    import crackkit.app.api as app_api
+
+    done = {"criterion": "mts", "history": [], "paths": [[[0.0, 0.0], [0.5, 0.1]]],
+            "summary": {"steps": 1, "stop_reason": "steps", "final_length": [0.5], "wall_time": 0.1}}
+    calls = []
+
+    def fake_run_one(kwargs):
+        calls.append(kwargs["criterion"])
+        if kwargs["criterion"] == "msed":
+            raise KeyboardInterrupt
+        return done
+
+    monkeypatch.setattr(app_api, "_run_one", fake_run_one)
+    out = tmp_path / "cmp"
+    with pytest.raises(KeyboardInterrupt):
+        app_api.compare("sent", ["mts", "msed"], out=out, scheduler="serial")
+    assert calls == ["mts", "msed"]
+    with open(out / "compare.csv") as f:
+        rows = list(csv.DictReader(f))
+    assert [r["criterion"] for r in rows] == ["mts", "msed"]
+    assert rows[0]["stop_reason"] == "steps" and rows[1]["stop_reason"] == "not finished: interrupted"
+    assert (out / "compare_paths.png").exists()

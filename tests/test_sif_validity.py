@@ -204,3 +204,14 @@ def test_history_csv_has_sif_validity_columns(tmp_path, a, valid):
     assert (rows[0]["sif_reason"] == "") is valid
     if not valid:
         assert "ligament" in rows[0]["sif_reason"]
+
+
+def test_center_crack_reference_is_flagged_where_the_infinite_plate_formula_is_off():
+    """Inclined: infinite-plate K; flagged when the straight crack's finite-width factor exceeds 0.5 %."""
+    from crackkit.problems.center_crack import CenterCrack
+
+    narrow = CenterCrack(beta_deg=30.0)                      # 2a/W = 0.2: sqrt(sec(pi a/W)) = 1.025
+    assert "infinite-plate" in narrow.reference_validity() and "2.5%" in narrow.reference_validity()
+    assert CenterCrack(beta_deg=30.0, W=8.0, H=8.0).reference_validity() == ""   # 2a/W = 0.025: 0.04 %
+    assert CenterCrack(beta_deg=0.0).reference_validity() == ""                  # finite-width formula, H/W = 3
+    assert "H/W >= 3" in CenterCrack(beta_deg=0.0, H=2.0).reference_validity()

@@ -120,6 +120,12 @@ def _run_one(kwargs: dict) -> dict:
             "paths": [c.points.tolist() for c in res.paths], "history": res.history}
 
 
+def _not_run(criterion: str, why: str) -> dict:
+    """The record of a compared run that did not finish (``compare.csv`` says why)."""
+    return {"criterion": criterion, "paths": [], "history": [],
+            "summary": {"steps": "", "stop_reason": f"not finished: {why}", "final_length": [], "wall_time": ""}}
+
+
 def compare(problem: str, criteria: Sequence[str], *, workers: int | None = None, out: str | Path | None = None,
             overwrite: bool = False, scheduler: str = "process", address: str | None = None,
             progress=None, **kwargs) -> list[dict]:
@@ -148,12 +154,21 @@ def compare(problem: str, criteria: Sequence[str], *, workers: int | None = None
     found: dict[int, dict] = {}
     if progress is not None:
         progress(0, len(jobs), "started")
-    for i, res in iter_jobs(_run_one, jobs, workers=workers, scheduler=scheduler, address=address):
-        found[i] = res
-        if progress is not None:
-            s = res["summary"]
-            progress(len(found), len(jobs), f"{res['criterion']}: {s.get('steps', '?')} steps, "
-                     f"{str(s.get('stop_reason', ''))[:60]}")
+    try:
+        for i, res in iter_jobs(_run_one, jobs, workers=workers, scheduler=scheduler, address=address):
+            found[i] = res
+            if progress is not None:
+                s = res["summary"]
+                progress(len(found), len(jobs), f"{res['criterion']}: {s.get('steps', '?')} steps, "
+                         f"{str(s.get('stop_reason', ''))[:60]}")
+    except BaseException as exc:  # Ctrl-C or a failed run: the table of what finished, then re-raise
+        if out is not None:
+            from ..io.compare import write_comparison
+            from ..io.runfiles import stop_reason
+
+            why = stop_reason(exc, f"{len(found)} of {len(jobs)} runs done")
+            write_comparison(Path(out), problem, [found.get(i, _not_run(c, why)) for i, c in enumerate(criteria)])
+        raise
     results = [found[i] for i in range(len(jobs))]
     if out is not None:
         from ..io.compare import write_comparison

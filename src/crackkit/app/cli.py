@@ -3,6 +3,7 @@ from __future__ import annotations
 
 import argparse
 import math
+import os
 import sys
 import time
 from typing import Any, Sequence
@@ -240,9 +241,13 @@ def _run(args) -> int:
     except KeyboardInterrupt:  # a run has written its summary.json ("interrupted") and plots by now
         print("crackkit: interrupted", file=sys.stderr)
         return 130
+    except BrokenPipeError:  # the reader went away (crackkit show NAME | head): not an error of ours
+        try:                                            # no second error when Python flushes stdout at exit
+            os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        except (OSError, ValueError, AttributeError):
+            pass
+        return 0
     except Exception as exc:  # a failure that is not bad input: one line too (CRACKKIT_TRACEBACK=1 shows it all)
-        import os
-
         if os.environ.get("CRACKKIT_TRACEBACK"):
             raise
         print(f"crackkit: error: {type(exc).__name__}: {_one_line(exc)}", file=sys.stderr)

@@ -62,6 +62,24 @@ class CenterCrack(MirrorMixin, Problem):
 
         return self.sigma * self.W, mean(sol, "top") - mean(sol, "bottom")
 
+    def reference_validity(self) -> str:
+        """Why :meth:`reference_K` does not hold for these parameters (empty if it does).
+
+        ``beta = 0``: the finite-width formula is stated to 0.1% for ``H/W >= 3``.
+        Inclined: the infinite-plate formula; its error grows like the
+        finite-width factor ``sqrt(sec(pi a / W)) - 1`` of the straight crack,
+        which is flagged above 0.5% (``2a/W`` above about 0.16).
+        """
+        if self.beta_deg == 0.0:
+            if self.H < 3.0 * self.W:
+                return f"the finite-width formula needs H/W >= 3 (H/W = {self.H / self.W:.3g})"
+            return ""
+        width_effect = math.sqrt(1.0 / math.cos(math.pi * self.a / self.W)) - 1.0
+        if width_effect > 5e-3:
+            return (f"the infinite-plate formula of the inclined crack is off by about {100 * width_effect:.2g}% "
+                    f"at 2a/W = {2 * self.a / self.W:.3g} (finite-width factor of the straight crack)")
+        return ""
+
     def reference_K(self) -> tuple[float, float]:
         """Handbook K at the tip on the +x side (finite-width factor for beta = 0 only)."""
         b = math.radians(self.beta_deg)
