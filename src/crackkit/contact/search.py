@@ -12,34 +12,16 @@ whenever a body's mesh changes (see :meth:`crackkit.contact.bodies.Surface`).
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Callable
 
 import numpy as np
 from scipy.spatial import cKDTree
 
-__all__ = ["shape", "facet_boxes", "candidate_pairs", "project", "segment_breaks", "SearchHit", "closest_master"]
+from .shape import shape
+from .smoothing import topology
 
-
-def shape(nn: int, xi: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Facet shape functions ``N``, ``dN/dxi`` and ``d2N/dxi2`` at ``xi``, each ``(..., nn)``.
-
-    Parameters
-    ----------
-    nn : {2, 3}
-        Nodes per facet (``[start, end]`` or ``[start, end, middle]``).
-    xi : array_like
-        Parameters in ``[-1, 1]`` (real or complex).
-    """
-    xi = np.asarray(xi)
-    one = np.ones_like(xi)
-    if nn == 2:
-        N = np.stack([0.5 * (1 - xi), 0.5 * (1 + xi)], axis=-1)
-        dN = np.stack([-0.5 * one, 0.5 * one], axis=-1)
-        d2 = np.zeros(xi.shape + (2,), dtype=xi.dtype if np.iscomplexobj(xi) else float)
-        return N, dN, d2
-    N = np.stack([0.5 * xi * (xi - 1), 0.5 * xi * (xi + 1), 1 - xi**2], axis=-1)
-    dN = np.stack([xi - 0.5, xi + 0.5, -2 * xi], axis=-1)
-    d2 = np.stack([one, one, -2 * one], axis=-1)
-    return N, dN, d2
+__all__ = ["shape", "facet_boxes", "master_boxes", "candidate_pairs", "project", "segment_breaks", "SearchHit",
+           "closest_master", "nearest_master", "inside_test"]
 
 
 def facet_boxes(x: np.ndarray, margin: float) -> np.ndarray:
@@ -81,43 +63,67 @@ def candidate_pairs(box_a: np.ndarray, box_b: np.ndarray) -> tuple[np.ndarray, n
 
 
 def project(p: np.ndarray, xf: np.ndarray, eta0: np.ndarray | None = None, iters: int = 12,
-            clip: float = 1.5) -> np.ndarray:
+            clip: float = 1.5, basis: Callable | None = None) -> np.ndarray:
     """Closest-point parameters of points ``p`` (n, 2) on facets ``xf`` (n, nn, 2).
 
     Solves ``(p - x(eta)) . x'(eta) = 0`` by Newton, vectorised; works for
     complex input (complex-step differentiation) when started from the
     converged real solution. Straight facets are solved in one step.
+
+    Parameters
+    ----------
+    basis : callable, optional
+        ``xi -> (N, dN, d2N)`` for the control points ``xf`` (a smoothed
+        master, :func:`crackkit.contact.smoothing.full_basis`); default the
+        facet's own shape functions. With a basis, the real iteration starts
+        from the chord projection and falls back to a Gauss-Newton step where
+        the distance is not locally convex (points beyond the centre of curvature).
     """
     nn = xf.shape[1]
-    if nn == 2:
+    if basis is None and nn == 2:
         a, b = xf[:, 0], xf[:, 1]
         d = b - a
         num = np.einsum("ij,ij->i", p - 0.5 * (a + b), d)
         return 2.0 * num / np.einsum("ij,ij->i", d, d)
-    eta = np.zeros(len(p)) if eta0 is None else np.array(eta0, dtype=np.result_type(eta0, p))
+    guarded = basis is not None
+    if basis is None:
+        def basis(e):
+            return shape(3, e)
+    if eta0 is not None:
+        eta = np.array(eta0, dtype=np.result_type(eta0, p))
+    elif guarded:
+        eta = np.clip(np.real(project(np.real(p), np.real(xf[:, :2]))), -1.0, 1.0)
+    else:
+        eta = np.zeros(len(p))
     if np.iscomplexobj(p) and not np.iscomplexobj(eta):
         eta = eta.astype(complex)
     for _ in range(iters):
-        N, dN, d2 = shape(3, eta)
+        N, dN, d2 = basis(eta)
         x = np.einsum("na,naj->nj", N, xf)
         t = np.einsum("na,naj->nj", dN, xf)
         c = np.einsum("na,naj->nj", d2, xf)
         r = p - x
         f = np.einsum("nj,nj->n", r, t)
-        df = -np.einsum("nj,nj->n", t, t) + np.einsum("nj,nj->n", r, c)
+        tt = np.einsum("nj,nj->n", t, t)
+        df = -tt + np.einsum("nj,nj->n", r, c)
+        if guarded and not np.iscomplexobj(df):
+            df = np.where(df < -0.1 * tt, df, -tt)
         df = np.where(np.abs(df) > 1e-300, df, -1.0)
         step = f / df
-        eta = eta - step
         if not np.iscomplexobj(eta):
-            eta = np.clip(eta, -clip, clip)
-            if np.all(np.abs(step) < 1e-14):
+            new = np.clip(eta - step, -clip, clip)
+            moved = new - eta   # a point held at the clip bound does not move: converged there
+            eta = new
+            if np.all(np.abs(moved) < 1e-14):
                 break
+        else:
+            eta = eta - step
     return eta
 
 
-def _frame(xf: np.ndarray, eta: np.ndarray):
+def _frame(xf: np.ndarray, eta: np.ndarray, basis: Callable | None = None):
     """Point, tangent ``x'``, unit tangent and outward (right-hand) unit normal on facets."""
-    N, dN, _ = shape(xf.shape[1], eta)
+    N, dN, _ = shape(xf.shape[1], eta) if basis is None else basis(eta)
     x = np.einsum("na,naj->nj", N, xf)
     tau = np.einsum("na,naj->nj", dN, xf)
     l = np.sqrt(np.einsum("nj,nj->n", tau, tau))
@@ -172,17 +178,171 @@ class SearchHit:
         Master parameter of the closest point.
     gap : ndarray
         Normal gap (negative: penetration); ``inf`` where no master was found.
+    vertex : ndarray of int8
+        ``-1`` / ``+1``: the point is inside the master body and its closest
+        point is the start / end vertex of a sharp (not smoothed) corner of
+        ``master``, ``0`` otherwise.
+    inside : ndarray of bool
+        The point is inside the master body (signed distance test).
     """
 
     master: np.ndarray
     eta: np.ndarray
     gap: np.ndarray
+    vertex: np.ndarray | None = None
+    inside: np.ndarray | None = None
+
+    def __post_init__(self):
+        n = len(self.master)
+        if self.vertex is None:
+            self.vertex = np.zeros(n, np.int8)
+        if self.inside is None:
+            self.inside = np.zeros(n, bool)
+
+
+def _first_per_point(pt: np.ndarray, *keys: np.ndarray) -> np.ndarray:
+    """Index of the first entry of each point after sorting by ``keys`` (last key most significant)."""
+    o = np.lexsort(keys + (pt,))
+    first = np.r_[True, pt[o][1:] != pt[o][:-1]] if len(o) else np.zeros(0, bool)
+    return o[first]
+
+
+def master_boxes(xm: np.ndarray, nn: int, margin: float) -> np.ndarray:
+    """Boxes of master facets or of their control arrays ``[nodes, C_S, C_E]`` (smoothed masters).
+
+    The end corrections of a smoothed facet move its curve off the chord by at
+    most ``0.3 (|C_S| + |C_E|)`` (the largest value of the correction functions
+    is 0.296); that is added to the box.
+    """
+    box = facet_boxes(xm[:, :nn], margin)
+    if xm.shape[1] > nn:
+        bulge = 0.3 * np.linalg.norm(xm[:, nn:], axis=2).sum(axis=1)[:, None]
+        box = box + np.hstack([-bulge, -bulge, bulge, bulge])
+    return box
+
+
+def nearest_master(ps: np.ndarray, xm: np.ndarray, nn: int, pt: np.ndarray | None = None,
+                   m: np.ndarray | None = None, eta: np.ndarray | None = None, near: float = 0.0,
+                   basis: Callable | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Nearest point of a master surface to each point, whatever its normal or depth.
+
+    The candidate pairs ``(pt, m)`` with their (unclipped) projections ``eta``
+    give the nearest point of the points they reach; points without one
+    closer than ``near`` that lie in the master's bounding box are searched
+    over the whole surface: the distance ``r0`` to the nearest master node
+    bounds the distance to the surface, so the facets whose box centres lie
+    within ``r0`` plus the largest box half-diagonal contain it (k-d trees,
+    no loop over points in Python).
+
+    Returns
+    -------
+    (facet, eta, dist)
+        Facet (``-1``: none), *unclipped* parameter (``|eta| > 1``: the closest
+        point is the vertex at that end) and distance.
+    """
+    npt = len(ps)
+    best_m = np.full(npt, -1, np.int64)
+    best_e = np.zeros(npt)
+    best_d = np.full(npt, np.inf)
+
+    def merge(pt_, m_, e_):
+        if len(pt_) == 0:
+            return
+        ec = np.clip(e_, -1.0, 1.0)
+        x, _, _, _ = _frame(xm[m_], ec, basis)
+        d = np.linalg.norm(ps[pt_] - x, axis=1)
+        k = _first_per_point(pt_, d)
+        better = d[k] < best_d[pt_[k]]
+        k = k[better]
+        best_m[pt_[k]], best_e[pt_[k]], best_d[pt_[k]] = m_[k], e_[k], d[k]
+
+    if pt is not None and len(pt):
+        merge(pt, m, eta)
+    if len(xm) == 0:
+        return best_m, best_e, best_d
+    box = master_boxes(xm, nn, 0.0)
+    # (a point in the box without a candidate within ``near`` is searched over the whole surface)
+    lo, hi = box[:, :2].min(axis=0), box[:, 2:].max(axis=0)
+    need = (best_d > near) & np.all((ps >= lo) & (ps <= hi), axis=1)
+    if np.any(need):
+        idx = np.nonzero(need)[0]
+        nodes = xm[:, :nn].reshape(-1, 2)
+        r0, _ = cKDTree(nodes).query(ps[idx])
+        cen = 0.5 * (box[:, :2] + box[:, 2:])
+        rad = 0.5 * np.linalg.norm(box[:, 2:] - box[:, :2], axis=1).max()
+        lists = cKDTree(cen).query_ball_point(ps[idx], r0 + rad * (1 + 1e-9) + 1e-300)
+        cnt = np.fromiter(map(len, lists), np.int64, len(idx))
+        if cnt.sum():
+            pt2 = np.repeat(idx, cnt)
+            m2 = np.concatenate([np.asarray(li, np.int64) for li in lists if len(li)])
+            merge(pt2, m2, project(ps[pt2], xm[m2], basis=basis))
+    # outside the box and no candidate within ``near``: the candidates' nearest point need not be the
+    # surface's; such a point cannot be inside a body the surface bounds -- no nearest point for it
+    far = (best_d > near) & ~need
+    best_m[far], best_d[far] = -1, np.inf
+    return best_m, best_e, best_d
+
+
+def inside_test(ps: np.ndarray, xm: np.ndarray, nn: int, facet: np.ndarray, eta: np.ndarray,
+                prev: np.ndarray, nxt: np.ndarray, linked_prev: np.ndarray | None = None,
+                linked_next: np.ndarray | None = None, basis: Callable | None = None
+                ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Signed distance test at the nearest master points: is each point inside the master body?
+
+    On a facet the sign is that of ``(x - x_m) . n``; at a sharp vertex that of
+    ``(x - x_v) . (n_A + n_B)``, the pseudo-normal of the two facets meeting
+    there (the angle-weighted pseudo-normal of Baerentzen and Aanaes (2005),
+    whose weights are equal in 2D), which decides correctly on both sides of
+    convex and concave corners alike. A smoothed vertex has one normal. The
+    open end of a chain, where the surface stops, and a cusp (faces folding
+    back onto each other, ``n_A + n_B = 0``) decide nothing.
+
+    Returns
+    -------
+    (state, signed, vertex)
+        ``state`` 1 inside, 2 outside, 0 undecided (no master, or an open
+        end); the signed distance; ``vertex`` -1 / +1 where the nearest point
+        is the start / end vertex of a sharp corner, else 0.
+    """
+    npt = len(ps)
+    state = np.zeros(npt, np.int8)
+    signed = np.full(npt, np.inf)
+    vertex = np.zeros(npt, np.int8)
+    have = facet >= 0
+    if not np.any(have):
+        return state, signed, vertex
+    i = np.nonzero(have)[0]
+    f, e = facet[i], eta[i]
+    end = np.where(e > 1.0 + 1e-12, 1, np.where(e < -1.0 - 1e-12, -1, 0)).astype(np.int8)
+    ec = np.clip(e, -1.0, 1.0)
+    x, _, _, n = _frame(xm[f], ec, basis)
+    nb = np.where(end > 0, nxt[f], np.where(end < 0, prev[f], f))
+    lp = np.zeros(len(f), bool) if linked_prev is None else linked_prev[f]
+    ln = np.zeros(len(f), bool) if linked_next is None else linked_next[f]
+    smooth_end = ((end > 0) & ln) | ((end < 0) & lp)
+    sharp = (end != 0) & (nb >= 0) & ~smooth_end
+    pn = n.copy()
+    if np.any(sharp):
+        k = np.nonzero(sharp)[0]
+        _, _, _, n_nb = _frame(xm[nb[k]], -end[k].astype(float), basis)
+        pn[k] = n[k] + n_nb
+    rel = ps[i] - x
+    s = np.einsum("nj,nj->n", rel, pn)
+    d = np.linalg.norm(rel, axis=1)
+    pl = np.linalg.norm(pn, axis=1)
+    decided = (nb >= 0) & (pl > 1e-6)
+    s = np.where(sharp, -d * (s < 0) + d * (s >= 0), s)
+    state[i] = np.where(decided, np.where(s < 0, 1, 2), 0)
+    signed[i] = s
+    vertex[i] = np.where(sharp & (s < 0), end, 0)
+    return state, signed, vertex
 
 
 def closest_master(ps: np.ndarray, ns: np.ndarray, owner: np.ndarray, xm: np.ndarray,
                    pair_s: np.ndarray, pair_m: np.ndarray, reach: float,
                    eta_tol: float = 1e-3, cos_max: float = -0.5,
-                   prefer: np.ndarray | None = None) -> SearchHit:
+                   prefer: np.ndarray | None = None, *, basis: Callable | None = None,
+                   nn: int | None = None, topo=None, inside: bool = True) -> SearchHit:
     """For each slave point, the best master facet among the candidates of its slave facet.
 
     Parameters
@@ -191,54 +351,92 @@ def closest_master(ps: np.ndarray, ns: np.ndarray, owner: np.ndarray, xm: np.nda
         Slave points and their outward unit normals (current configuration).
     owner : ndarray (np,)
         Slave facet of each point.
-    xm : ndarray (nfm, nn, 2)
-        Current master facets.
+    xm : ndarray (nfm, nc, 2)
+        Current master facets (or their control arrays, with ``basis``).
     pair_s, pair_m : ndarray
         Candidate (slave facet, master facet) pairs.
     reach : float
-        Largest accepted distance (and penetration depth).
+        Largest accepted distance of a point outside the master body.
     eta_tol : float
         Accepted overshoot of the master parameter beyond ``[-1, 1]``.
     cos_max : float
         Largest accepted cosine between the slave and master outward normals
-        (they must face each other).
+        (they must face each other) -- for points *outside* the master body.
     prefer : ndarray (np,), optional
         A master facet per point (``-1``: none) kept whenever it is still
         acceptable: hysteresis at the vertices of a kinked master, where the
         closest facet would otherwise alternate between Newton iterations
         (the normal jumps there) and the iteration orbit the kink.
+    basis : callable, optional
+        Shape functions of the control arrays of a smoothed master.
+    nn : int, optional
+        Nodes per facet (the first ``nn`` entries of ``xm``); default ``xm.shape[1]``.
+    topo : Topology, optional
+        Facet neighbours (and smoothed ends) of the master, for the pseudo-normals
+        of the inside test; default: joined where facet ends coincide.
+    inside : bool
+        Run the inside test (default). A point inside the master body -- by the
+        signed distance at its nearest master point, see :func:`inside_test` --
+        is taken whatever its normal and depth, at that nearest point (the
+        vertex, ``SearchHit.vertex``, at a sharp corner whose vertex is
+        nearest), or at the facet the filters chose if that is as near
+        (within ``0.05 reach`` for the preferred facet: the hysteresis); a
+        point found outside never gets a penetrating facet. Only outside
+        points are subject to ``reach``, ``eta_tol`` and ``cos_max``.
     """
     npt = len(ps)
     hit = SearchHit(np.full(npt, -1, np.int64), np.zeros(npt), np.full(npt, np.inf))
-    if npt == 0 or len(pair_s) == 0:
+    if npt == 0 or len(xm) == 0:
         return hit
+    nn = xm.shape[1] if nn is None else nn
     order = np.argsort(pair_s, kind="stable")
     ps_sorted, pm_sorted = pair_s[order], pair_m[order]
     start = np.searchsorted(ps_sorted, owner, side="left")
     stop = np.searchsorted(ps_sorted, owner, side="right")
     cnt = stop - start
     pt = np.repeat(np.arange(npt), cnt)
-    if len(pt) == 0:
-        return hit
     offs = np.arange(len(pt)) - np.repeat(np.cumsum(cnt) - cnt, cnt)
     m = pm_sorted[np.repeat(start, cnt) + offs]
-    xf = xm[m]
-    eta = project(ps[pt], xf)
-    x, _, _, n = _frame(xf, eta)
-    rel = ps[pt] - x
-    g = np.einsum("nj,nj->n", rel, n)
-    dist = np.linalg.norm(rel, axis=1)
-    over = np.maximum(np.abs(eta) - 1.0, 0.0)
-    ok = (over <= eta_tol) & (dist <= reach) & (np.einsum("nj,nj->n", ns[pt], n) <= cos_max)
-    if not np.any(ok):
+    eta = project(ps[pt], xm[m], basis=basis) if len(pt) else np.zeros(0)
+    if len(pt):
+        x, _, _, n = _frame(xm[m], eta, basis)
+        rel = ps[pt] - x
+        g = np.einsum("nj,nj->n", rel, n)
+        dist = np.linalg.norm(rel, axis=1)
+        over = np.maximum(np.abs(eta) - 1.0, 0.0)
+        ok = (over <= eta_tol) & (dist <= reach) & (np.einsum("nj,nj->n", ns[pt], n) <= cos_max)
+        if np.any(ok):
+            pt_o, m_o, eta_o, g_o, dist_o = pt[ok], m[ok], eta[ok], g[ok], dist[ok]
+            other = np.ones(len(pt_o), bool) if prefer is None else (m_o != prefer[pt_o])
+            k = _first_per_point(pt_o, dist_o, other)
+            sel = pt_o[k]
+            hit.master[sel] = m_o[k]
+            hit.eta[sel] = eta_o[k]
+            hit.gap[sel] = g_o[k]
+            dist_sel = np.full(npt, np.inf)
+            dist_sel[sel] = dist_o[k]
+    if not inside:
         return hit
-    pt, m, eta, g, dist = pt[ok], m[ok], eta[ok], g[ok], dist[ok]
-    other = np.ones(len(pt), bool) if prefer is None else (m != prefer[pt])
-    o = np.lexsort((dist, other, pt))
-    pt, m, eta, g = pt[o], m[o], eta[o], g[o]
-    first = np.r_[True, pt[1:] != pt[:-1]]
-    sel = pt[first]
-    hit.master[sel] = m[first]
-    hit.eta[sel] = eta[first]
-    hit.gap[sel] = g[first]
+    if not len(pt) or not np.any(ok):
+        dist_sel = np.full(npt, np.inf)
+    if topo is None:
+        topo = topology(xm[:, :nn], smooth=False)
+    lp = getattr(topo, "link_prev", None)
+    ln = getattr(topo, "link_next", None)
+    # a nearest point farther than 2 reach may lie on a facet that is not a candidate: search all
+    f1, e1, d1 = nearest_master(ps, xm, nn, pt, m, eta, near=2.0 * reach, basis=basis)
+    state, signed, vertex = inside_test(ps, xm, nn, f1, e1, topo.prev, topo.next, lp, ln, basis)
+    has = hit.master >= 0
+    band = 1e-9 * reach + (0.05 * reach * (hit.master == prefer) if prefer is not None else 0.0)
+    keep = has & (hit.gap < 0) & (dist_sel <= d1 + band)
+    new = (state == 1) & ~keep
+    hit.master[new] = f1[new]
+    hit.eta[new] = np.where(vertex[new] != 0, vertex[new], np.clip(e1[new], -1.0, 1.0))
+    hit.gap[new] = np.minimum(signed[new], 0.0)
+    hit.vertex[new] = vertex[new]
+    hit.inside[:] = state == 1
+    drop = (state == 2) & has & (hit.gap < 0) & (signed > 1e-9 * reach)
+    hit.master[drop] = -1
+    hit.gap[drop] = np.inf
+    hit.eta[drop] = 0.0
     return hit

@@ -48,7 +48,9 @@ import scipy.sparse as sp
 from ..errors import ParameterError
 from .bodies import Surface
 from .friction import FrictionHistory, return_map
-from .search import candidate_pairs, closest_master, facet_boxes, project, segment_breaks, shape
+from .search import (candidate_pairs, closest_master, facet_boxes, inside_test, master_boxes, nearest_master, project,
+                     segment_breaks, shape)
+from .smoothing import SMOOTHING, full_basis, hermite_control, patch_nodes, topology
 
 __all__ = ["ContactPair", "PointSet"]
 
@@ -75,6 +77,8 @@ class PointSet:
     tangent: np.ndarray = field(default_factory=lambda: np.zeros((0, 2)))
     S: np.ndarray = field(default_factory=lambda: np.zeros(0))
     stretch: np.ndarray = field(default_factory=lambda: np.ones(0))
+    #: -1 / +1: inside the master body at a sharp vertex (the start / end of ``master``), else 0
+    vertex: np.ndarray = field(default_factory=lambda: np.zeros(0, np.int8))
 
     @property
     def active(self) -> np.ndarray:
@@ -111,13 +115,31 @@ class ContactPair:
         angle of more than ``arccos(cos_max)`` (120 degrees) with its own: this
         keeps points off the back of thin bodies and off the far side of
         convex master corners (a wedge tip), where a closest-point projection
-        exists but is not a contact.
+        exists but is not a contact. Only points *outside* the master body
+        are filtered: a point inside it (signed distance at its nearest master
+        point, :func:`~crackkit.contact.search.inside_test`) is always taken,
+        at its nearest master point, whatever its normal and depth.
+    smoothing : {"none", "hermite"}
+        Master geometry: the facets themselves (``"none"``, the default: a
+        polygon for straight facets) or a C1 (G1) smoothing of the master
+        nodes (``"hermite"``): cubic Hermite segments for straight facets,
+        quartics through the three nodes of quadratic ones, with end tangents
+        shared at every vertex (:mod:`~crackkit.contact.smoothing`), so that
+        the normal and the closest point vary continuously along the surface.
+        The tangent stays exact (complex step over the nodes of the facet and
+        of its two neighbours).
+    corner_deg : float
+        With smoothing, vertices where the master facets turn by more than
+        this (reference configuration) stay sharp corners.
+    inside_test : bool
+        Find every slave point inside the master body (default ``True``).
     name : str
     """
 
     def __init__(self, slave: Surface, master: Surface, *, mu: float = 0.0, penalty: float,
                  penalty_t: float | None = None, scheme: str = "sts", n_gauss: int | None = None,
                  segmented: bool | None = None, reach: float | None = None, cos_max: float = -0.5,
+                 smoothing: str = "none", corner_deg: float = 45.0, inside_test: bool = True,
                  name: str = ""):
         if slave.owner < 0:
             raise ParameterError("slave", slave.label, "a deformable body's surface (rigid surfaces are masters)")
@@ -127,6 +149,13 @@ class ContactPair:
             raise ParameterError("penalty", penalty, "a penalty > 0")
         if scheme not in ("sts", "nts"):
             raise ParameterError("scheme", scheme, "'sts' (segment-to-segment) or 'nts' (node-to-segment)")
+        if smoothing not in SMOOTHING:
+            raise ParameterError("smoothing", smoothing, "one of " + ", ".join(map(repr, SMOOTHING)))
+        if not (0.0 < corner_deg < 180.0):
+            raise ParameterError("corner_deg", corner_deg, "an angle in (0, 180) degrees")
+        self._smoothing = smoothing
+        self.corner_deg = float(corner_deg)
+        self.inside_test = bool(inside_test)
         self.slave, self.master = slave, master
         self.mu = float(mu)
         self.eps = float(penalty)
@@ -153,6 +182,49 @@ class ContactPair:
         self.dissipation = 0.0
         self.last: PointSet | None = None
         self._prev_master: np.ndarray | None = None
+        #: points x local coordinates evaluated at once by the complex-step tangent
+        self._chunk = 20000
+
+    # -- master geometry ------------------------------------------------------------
+    @property
+    def master(self) -> Surface:
+        return self._master
+
+    @master.setter
+    def master(self, surface: Surface) -> None:
+        self._master = surface
+        self._topology()
+
+    @property
+    def smoothing(self) -> str:
+        """Master geometry, ``"none"`` (the facets) or ``"hermite"`` (C1 smoothing); settable."""
+        return self._smoothing
+
+    @smoothing.setter
+    def smoothing(self, mode: str) -> None:
+        if mode not in SMOOTHING:
+            raise ParameterError("smoothing", mode, "one of " + ", ".join(map(repr, SMOOTHING)))
+        self._smoothing = mode
+        self._topology()
+
+    def _topology(self) -> None:
+        m = self._master
+        smooth = self._smoothing == "hermite"
+        self.topo = topology(m.X, m.verts, m.L0, smooth=smooth, corner_deg=self.corner_deg)
+        self._basis = full_basis(m.nn) if smooth else None
+
+    def control(self, xm: np.ndarray) -> np.ndarray:
+        """Current master geometry of every facet: its nodes, or with smoothing its control arrays."""
+        if self._basis is None:
+            return xm
+        P = patch_nodes(xm, self.topo, np.arange(len(xm)))
+        return hermite_control(P, self.master.nn, self.topo.w_prev, self.topo.w_next)
+
+    def _patch(self, xm: np.ndarray, facets: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Master nodes and dofs seen by the points of ``facets``: the facet, with smoothing its neighbours too."""
+        if self._basis is None:
+            return xm[facets], self.master.dofs[facets]
+        return patch_nodes(xm, self.topo, facets, self.master.dofs)
 
     def reset(self) -> None:
         """Forget the friction history and the dissipation (a fresh start)."""
@@ -168,12 +240,33 @@ class ContactPair:
         return xs, xm
 
     def _candidates(self, xs, xm):
-        return candidate_pairs(facet_boxes(xs, self.reach), facet_boxes(xm, self.reach))
+        return candidate_pairs(facet_boxes(xs, self.reach), master_boxes(xm, self.master.nn, self.reach))
 
-    def quadrature(self, xs: np.ndarray, xm: np.ndarray, pair_s: np.ndarray, pair_m: np.ndarray
-                   ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """Slave points ``(facet, xi, w)`` of the facets that have candidates."""
-        facets = np.unique(pair_s)
+    def _deep(self, xs: np.ndarray, xm: np.ndarray, pair_s: np.ndarray) -> np.ndarray:
+        """Slave facets without candidates inside the master's bounding box (they may lie deep inside it)."""
+        if not self.inside_test or len(xm) == 0:
+            return np.zeros(0, np.int64)
+        bm = master_boxes(xm, self.master.nn, 0.0)
+        lo, hi = bm[:, :2].min(axis=0), bm[:, 2:].max(axis=0)
+        bs = facet_boxes(xs, 0.0)
+        touch = np.all(bs[:, :2] <= hi, axis=1) & np.all(bs[:, 2:] >= lo, axis=1)
+        touch[pair_s] = False
+        f = np.nonzero(touch)[0]
+        if len(f) == 0:
+            return f
+        # no master facet within reach: the facet does not cross the master surface, so it lies
+        # wholly inside or outside the master body; its midpoint tells which
+        N, _, _ = shape(xs.shape[1], np.zeros(len(f)))
+        mid = np.einsum("na,naj->nj", N, xs[f])
+        f1, e1, _ = nearest_master(mid, xm, self.master.nn, basis=self._basis)
+        state, _, _ = inside_test(mid, xm, self.master.nn, f1, e1, self.topo.prev, self.topo.next,
+                                  self.topo.link_prev, self.topo.link_next, self._basis)
+        return f[state == 1]
+
+    def quadrature(self, xs: np.ndarray, xm: np.ndarray, pair_s: np.ndarray, pair_m: np.ndarray,
+                   extra: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Slave points ``(facet, xi, w)`` of the facets that have candidates (and of ``extra`` facets)."""
+        facets = np.unique(pair_s if extra is None else np.concatenate([pair_s, extra]))
         if len(facets) == 0:
             e = np.zeros(0)
             return np.zeros(0, np.int64), e, e
@@ -198,9 +291,10 @@ class ContactPair:
 
     def search(self, xs: np.ndarray, xm: np.ndarray, facet=None, xi=None, w=None) -> PointSet:
         """Points (segmented quadrature, or the given ones) with their master facets."""
+        xm = self.control(xm)
         pair_s, pair_m = self._candidates(xs, xm)
         if facet is None:
-            facet, xi, w = self.quadrature(xs, xm, pair_s, pair_m)
+            facet, xi, w = self.quadrature(xs, xm, pair_s, pair_m, self._deep(xs, xm, pair_s))
         N, dN, _ = shape(self.slave.nn, xi)
         ps = np.einsum("na,naj->nj", N, xs[facet])
         a = np.einsum("na,naj->nj", dN, xs[facet])
@@ -214,11 +308,12 @@ class ContactPair:
                 self._prev_master = np.full(len(self.slave.X) * len(xi0), -1, np.int64)
             prefer = self._prev_master[key]
         hit = closest_master(ps, nrm, facet, xm, pair_s, pair_m, self.reach, cos_max=self.cos_max,
-                             prefer=prefer)
+                             prefer=prefer, basis=self._basis, nn=self.master.nn, topo=self.topo,
+                             inside=self.inside_test)
         if key is not None:
             self._prev_master[key] = hit.master
         ok = hit.master >= 0
-        return PointSet(facet[ok], xi[ok], w[ok], hit.master[ok], hit.eta[ok])
+        return PointSet(facet[ok], xi[ok], w[ok], hit.master[ok], hit.eta[ok], vertex=hit.vertex[ok])
 
     # -- local residual (complex-step safe) -----------------------------------------------
     def _anchors(self, pts: PointSet):
@@ -232,23 +327,48 @@ class ContactPair:
         x_s = np.einsum("na,naj->nj", N, xs)
         a = np.einsum("na,naj->nj", dN, xs)
         j = np.sqrt(np.einsum("nj,nj->n", a, a))
+        nm = self.master.nn
+        smooth = self._basis is not None and xm.shape[1] == 3 * nm
+        vtx = pts.vertex if len(pts.vertex) == len(pts.eta) else np.zeros(len(pts.eta), np.int8)
         eta = pts.eta.astype(x_s.dtype)
-        if xm.shape[1] == 3:
-            eta = project(x_s, xm, eta, iters=3 if np.iscomplexobj(x_s) else 12)
+        its = 3 if np.iscomplexobj(x_s) else 12
+        if smooth:  # C1 master: control arrays of the patch [previous, facet, next]
+            m = pts.master
+            Y, Mfun = hermite_control(xm, nm, self.topo.w_prev[m], self.topo.w_next[m], jacobian=True)
+            eta = project(x_s, Y, eta, iters=its, basis=self._basis)
+            eta = np.where(vtx != 0, vtx.astype(float), eta)
+            Nm, dNm, _ = self._basis(eta)
+            geo = Y
         else:
-            eta = project(x_s, xm)
-        Nm, dNm, _ = shape(xm.shape[1], eta)
-        x_m = np.einsum("nb,nbj->nj", Nm, xm)
-        tau_v = np.einsum("nb,nbj->nj", dNm, xm)
+            if xm.shape[1] == 3:
+                eta = project(x_s, xm, eta, iters=its)
+            else:
+                eta = project(x_s, xm)
+            eta = np.where(vtx != 0, vtx.astype(float), eta)
+            Nm, dNm, _ = shape(xm.shape[1], eta)
+            geo = xm
+        x_m = np.einsum("nb,nbj->nj", Nm, geo)
+        tau_v = np.einsum("nb,nbj->nj", dNm, geo)
         l = np.sqrt(np.einsum("nj,nj->n", tau_v, tau_v))
         t = tau_v / l[:, None]
         n = np.stack([t[:, 1], -t[:, 0]], axis=1)
+        if np.any(vtx != 0):  # inside at a sharp vertex: the gap is minus the distance to it
+            at = (vtx != 0)[:, None]
+            dv = x_m - x_s
+            dl = np.sqrt(np.einsum("nj,nj->n", dv, dv))
+            nv = dv / np.where(vtx != 0, dl, 1.0)[:, None]
+            n = np.where(at, nv, n)
+            t = np.where(at, np.stack([-n[:, 1], n[:, 0]], axis=1), t)
         g = np.einsum("nj,nj->n", x_s - x_m, n)
         p = np.where(-np.real(g) >= 0, -self.eps * g, 0.0 * g)
         wj = pts.w * j
         rs = (-(p * wj)[:, None, None] * N[:, :, None] * n[:, None, :]
               + (p**2 / (2 * self.eps) * pts.w)[:, None, None] * dN[:, :, None] * (a / j[:, None])[:, None, :])
-        rm = (p * wj)[:, None, None] * Nm[:, :, None] * n[:, None, :]
+        if smooth:
+            M = Mfun(eta)
+            rm = np.einsum("ncij,ni->ncj", M, (p * wj)[:, None] * n)
+        else:
+            rm = (p * wj)[:, None, None] * Nm[:, :, None] * n[:, None, :]
         extra = {}
         if self.mu > 0:
             m = pts.master
@@ -263,7 +383,10 @@ class ContactPair:
             tau = np.where(fric_ok, tau, 0.0 * tau)
             dg = np.where(fric_ok, dg, 0.0)
             rs = rs + (tau * wj)[:, None, None] * N[:, :, None] * t[:, None, :]
-            rm = rm - (tau * wj)[:, None, None] * Nm[:, :, None] * t[:, None, :]
+            if smooth:
+                rm = rm - np.einsum("ncij,ni->ncj", M, (tau * wj)[:, None] * t)
+            else:
+                rm = rm - (tau * wj)[:, None, None] * Nm[:, :, None] * t[:, None, :]
             extra = {"tau": tau, "slip": slip & fric_ok, "dg": dg, "S": S, "stretch": stretch}
         r = np.concatenate([rs, rm], axis=1)
         if not full:
@@ -282,10 +405,11 @@ class ContactPair:
         xs, xm = self.positions(u, rigid_offset)
         pts = self.search(xs, xm)
         Sa, fok = self._anchors(pts)
-        XS, XM = xs[pts.facet], xm[pts.master]
+        XS = xs[pts.facet]
+        XM, mdofs = self._patch(xm, pts.master)
         r, aux = self._local(XS, XM, pts, Sa, fok, full=True)
         self._fill(pts, aux)
-        ldofs = np.concatenate([self.slave.dofs[pts.facet], self.master.dofs[pts.master]], axis=1)
+        ldofs = np.concatenate([self.slave.dofs[pts.facet], mdofs], axis=1)
         act = np.real(aux["g"]) <= 0
         nloc = ldofs.shape[1] * ldofs.shape[2]
         ld = ldofs[act].reshape(int(act.sum()), nloc)
@@ -302,14 +426,17 @@ class ContactPair:
         nloc = 2 * nnode
         h = 1e-30 * max(1.0, float(np.abs(np.real(q)).max()))
         K = np.zeros((npt, nloc, nloc))
-        for k in range(nloc):
-            a, c = divmod(k, 2)
-            if np.all(ld[:, k] < 0):
-                continue
-            qc = q.copy()
-            qc[:, a, c] += 1j * h
-            r = self._local(qc[:, :nsn], qc[:, nsn:], pts, Sa, fok)
-            K[:, :, k] = np.imag(r).reshape(npt, nloc) / h
+        # one complex evaluation of all (point, local coordinate) perturbations at once, in chunks
+        cols = np.nonzero(~np.all(ld < 0, axis=0))[0]
+        rep = max(1, min(len(cols), self._chunk // max(npt, 1)))
+        for c0 in range(0, len(cols), rep):
+            cc = cols[c0:c0 + rep]
+            nc = len(cc)
+            Q = np.repeat(q[None], nc, axis=0)
+            Q[np.arange(nc), :, cc // 2, cc % 2] += 1j * h
+            Q = Q.reshape(nc * npt, nnode, 2)
+            r = self._local(Q[:, :nsn], Q[:, nsn:], _tile(pts, nc), np.tile(Sa, nc), np.tile(fok, nc))
+            K[:, :, cc] = np.moveaxis(np.imag(r).reshape(nc, npt, nloc), 0, 2) / h
         if self.mu == 0:
             K = 0.5 * (K + np.swapaxes(K, 1, 2))
         rows = np.broadcast_to(ld[:, :, None], K.shape)
@@ -366,7 +493,7 @@ class ContactPair:
         new.slip = hist.slip.copy()
         if len(hp.facet):
             Sa, fok = self._anchors(hp)
-            _, aux = self._local(xs[hp.facet], xm[hp.master], hp, Sa, fok, full=True)
+            _, aux = self._local(xs[hp.facet], self._patch(xm, hp.master)[0], hp, Sa, fok, full=True)
             tau = np.real(aux["tau"])
             stretch = np.real(aux["stretch"])
             S = np.real(aux["S"])
@@ -418,8 +545,16 @@ class ContactPair:
                 "max_elastic_slip": float(np.abs(pts.tau).max() / self.eps_t) if len(pts.tau) else 0.0}
 
 
+def _tile(pts: PointSet, k: int) -> PointSet:
+    """``k`` copies of the points, one after the other (batched complex-step perturbations)."""
+    vtx = pts.vertex if len(pts.vertex) == len(pts.eta) else np.zeros(len(pts.eta), np.int8)
+    return PointSet(np.tile(pts.facet, k), np.tile(pts.xi, k), np.tile(pts.w, k), np.tile(pts.master, k),
+                    np.tile(pts.eta, k), vertex=np.tile(vtx, k))
+
+
 def _subset(pts: PointSet, sel: np.ndarray) -> PointSet:
-    return PointSet(pts.facet[sel], pts.xi[sel], pts.w[sel], pts.master[sel], pts.eta[sel])
+    vtx = pts.vertex[sel] if len(pts.vertex) == len(pts.eta) else np.zeros(int(np.count_nonzero(sel)), np.int8)
+    return PointSet(pts.facet[sel], pts.xi[sel], pts.w[sel], pts.master[sel], pts.eta[sel], vertex=vtx)
 
 
 def assemble_pairs(pairs, u: np.ndarray, ndofs: int, rigid_offsets: list, tangent: bool = True):

@@ -73,6 +73,13 @@ class PairSpec:
     name : str, optional
     segmented : bool, optional
         Mortar segmentation (default: frictionless pairs); see :class:`ContactPair`.
+    smoothing : {"none", "hermite"}
+        C1 smoothing of the master surface (straight-facet masters; see
+        :class:`ContactPair` and ``docs/contact.md``).
+    corner_deg : float
+        Master vertices turning by more than this stay sharp.
+    inside_test : bool
+        Find every slave point inside the master whatever its normal (default on).
     """
 
     slave: str
@@ -87,6 +94,9 @@ class PairSpec:
     n_gauss: int | None = None
     name: str = ""
     segmented: bool | None = None
+    smoothing: str = "none"
+    corner_deg: float = 45.0
+    inside_test: bool = True
 
 
 @dataclass
@@ -130,7 +140,8 @@ class ContactModel:
                 factor = 100.0 if master.owner < 0 else 10.0
             eps = factor * max(mods) / slave.h
         return ContactPair(slave, master, mu=s.mu, penalty=eps, penalty_t=s.penalty_t, scheme=s.scheme,
-                           n_gauss=s.n_gauss, segmented=s.segmented, name=s.name or f"{s.slave}-{s.master}")
+                           n_gauss=s.n_gauss, segmented=s.segmented, name=s.name or f"{s.slave}-{s.master}",
+                           smoothing=s.smoothing, corner_deg=s.corner_deg, inside_test=s.inside_test)
 
     def refresh(self) -> bool:
         """Rebuild the surfaces of bodies whose mesh changed; True if anything was rebuilt."""
