@@ -114,7 +114,8 @@ def _problem(n: int):
     import numpy as np
     import skfem
 
-    from crackkit.fem.assembly import ElasticityAssembler, boundary_dofs, traction_load
+    from crackkit.fem.elasticity import ElasticityAssembler
+    from crackkit.fem.loads import boundary_dofs, traction_load
     from crackkit.materials import LinearElastic
 
     t0 = time.perf_counter()

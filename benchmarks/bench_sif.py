@@ -58,14 +58,17 @@ def one_case(h: float, h_tip: float, save: str, split: int | None) -> dict:
     import numpy as np
     import scipy.sparse as sp
 
-    import crackkit.fem.assembly as asm
+    try:
+        import crackkit.fem.elasticity as asm
+    except ImportError:  # an older tree (--src)
+        import crackkit.fem.assembly as asm
     import crackkit.fracture.lefm as lefm
     import crackkit.solvers.linear as lin
     from crackkit.problems import SENT
 
     stages: dict[str, list[float]] = {}
     stage_of = {"build_mesh": "mesh", "displacement_basis": "assembly", "load_vector": "assembly",
-                "dirichlet": "assembly", "stiffness": "assembly", "_solve_upper": "solve",
+                "dirichlet": "assembly", "stiffness": "assembly", "solve_upper": "solve", "_solve_upper": "solve",
                 "solve_linear": "solve", "compute_sif": "sif"}
 
     def timed(fn, stage):
@@ -81,7 +84,7 @@ def one_case(h: float, h_tip: float, save: str, split: int | None) -> dict:
         return wrapper
 
     for name, stage in stage_of.items():
-        if hasattr(lefm, name):  # (older versions: stiffness and solve_linear)
+        if hasattr(lefm, name):  # (older versions: stiffness, solve_linear, _solve_upper)
             setattr(lefm, name, timed(getattr(lefm, name), stage))
     if hasattr(asm.ElasticityAssembler, "upper_stiffness"):
         asm.ElasticityAssembler.upper_stiffness = timed(asm.ElasticityAssembler.upper_stiffness, "assembly")
@@ -95,6 +98,10 @@ def one_case(h: float, h_tip: float, save: str, split: int | None) -> dict:
         return fac
 
     lin.factorize = keep
+    # the solve module imports the name (crackkit.fem.solve; older trees: inside lefm's functions)
+    users = [m for m in (sys.modules.get("crackkit.fem.solve"),) if m is not None and hasattr(m, "factorize")]
+    for m in users:
+        m.factorize = keep
 
     p = SENT(W=1.0, H=4.0, a=0.3, h=h, h_tip=h_tip)
     w0, c0 = _clock()
@@ -103,6 +110,8 @@ def one_case(h: float, h_tip: float, save: str, split: int | None) -> dict:
     peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
     stage_times = {k: {"wall": v[0], "cpu": v[1]} for k, v in stages.items()}
     lin.factorize = factorize
+    for m in users:
+        m.factorize = factorize
     A = factorised["A"]
     sp.save_npz(save, A, compressed=False)
     warm = bare(A, factorised["upper"])

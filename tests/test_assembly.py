@@ -8,8 +8,10 @@ from hypothesis import given, settings, strategies as st
 from skfem.helpers import ddot, sym_grad, trace, eye
 from skfem.models.elasticity import linear_elasticity
 
-from crackkit.fem.assembly import (ElasticityAssembler, _Pattern, boundary_dofs, point_load,
-                               pressure_load, reactions, solve_linear, traction_load)
+from crackkit.fem.elasticity import ElasticityAssembler
+from crackkit.fem.loads import boundary_dofs, point_load, pressure_load, traction_load
+from crackkit.fem.pattern import _Pattern
+from crackkit.fem.solve import reactions, solve_linear
 from crackkit.errors import GeometryError, ParameterError, SolverError
 from crackkit.materials import LinearElastic
 

@@ -7,7 +7,8 @@ import scipy.sparse as sp
 import skfem
 from skfem.models.elasticity import linear_elasticity
 
-from crackkit.fem.assembly import ElasticityAssembler, LazyCellBasis, prime_facets
+from crackkit.fem.basis import LazyCellBasis, prime_facets
+from crackkit.fem.elasticity import ElasticityAssembler
 from crackkit.materials import LinearElastic
 
 P2V = skfem.ElementVector(skfem.ElementTriP2())
@@ -100,7 +101,7 @@ def test_upper_stiffness_is_the_upper_triangle(case):
 
 def test_upper_pattern_with_an_unused_node():
     """A node in no element gives empty rows (and a clear error when factorised)."""
-    from crackkit.fem.assembly import _Pattern
+    from crackkit.fem.pattern import _Pattern
     from crackkit.errors import SolverError
     from crackkit.solvers import factorize
 

@@ -283,3 +283,13 @@ def test_a_reader_that_goes_away_is_not_an_error(monkeypatch, capsys):
     monkeypatch.setattr("sys.stdout", ClosedPipe())
     assert main(["show", "sent"]) == 0
     assert capsys.readouterr().err == ""
+
+
+def test_a_misspelt_criterion_parameter_is_one_line_with_did_you_mean(tmp_path, capsys):
+    from crackkit.app.cli import main
+
+    code = main(["run", "sent", "--criterion", "mts", "--criterion-set", "r_cc=0.01", "--steps", "1",
+                 "--no-fields", "--quiet", "--out", str(tmp_path / "o")])
+    err = capsys.readouterr().err
+    assert code == 2 and err.count("\n") == 1
+    assert "r_cc" in err and "did you mean 'r_c'" in err

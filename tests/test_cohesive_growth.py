@@ -9,7 +9,8 @@ import skfem
 
 from crackkit.cohesive import Bilinear
 from crackkit.analyses.cohesive_growth import run_cohesive
-from crackkit.cohesive.insertion import criticality, leading_point, make_criteria
+from crackkit.cohesive.insertion import criticality, leading_point
+from crackkit.fracture.criteria import make_criteria
 from crackkit.cohesive.model import CohesiveCrack, CohesiveModel
 from crackkit.cohesive.transfer import interpolate_displacement, transfer_history
 from crackkit.fracture.criteria.merr import MaximumEnergyReleaseRate
@@ -17,8 +18,9 @@ from crackkit.fracture.criteria.msed import MinimumStrainEnergyDensity
 from crackkit.fracture.criteria.mts import MaximumTangentialStress
 from crackkit.errors import ParameterError
 from crackkit.geometry import CrackPath, Domain
-from crackkit.analyses.lefm_growth import tip_states
-from crackkit.fracture.lefm import displacement_basis, solve_problem
+from crackkit.fracture.tipstate import tip_states
+from crackkit.fem.basis import displacement_basis
+from crackkit.fracture.lefm import solve_problem
 from crackkit.mesh import build_mesh
 from crackkit.problems.cohesive_inclined import CohesiveInclined
 

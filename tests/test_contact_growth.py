@@ -23,8 +23,8 @@ import numpy as np
 import pytest
 
 from crackkit.analyses.base import get_analysis
-from crackkit.analyses.contact_growth import grow_contact, tip_state
-from crackkit.cohesive.insertion import kink, make_criteria
+from crackkit.analyses.contact_growth import body_tip_state as tip_state, grow_contact
+from crackkit.fracture.criteria import kink, make_criteria
 from crackkit.errors import ParameterError
 from crackkit.problems.wedge_growth import WedgeGrowth
 from crackkit.registry import UnknownNameError

@@ -7,9 +7,12 @@ import pytest
 import scipy.sparse as sp
 import skfem
 
-from crackkit.fem.assembly import ElasticityAssembler, LazyCellBasis
 from crackkit.errors import SolverError
-from crackkit.fracture.lefm import displacement_basis, solve_linear, solve_problem
+from crackkit.fem.basis import LazyCellBasis, displacement_basis
+from crackkit.fem.conditions import dirichlet, load_vector
+from crackkit.fem.elasticity import ElasticityAssembler, stiffness
+from crackkit.fem.solve import solve_linear
+from crackkit.fracture.lefm import solve_problem
 from crackkit.materials import LinearElastic
 from crackkit.problems import SENT
 from crackkit.problems.base import Displacement
@@ -37,7 +40,8 @@ def test_solve_linear_eliminates_in_place(backend):
     fixed = np.concatenate([left, right_x, left[:3]])
     vals = np.concatenate([np.zeros(left.size), np.full(right_x.size, 0.01), np.zeros(3)])
     f = np.random.default_rng(2).standard_normal(basis.N) * 1e-3
-    u, name = solve_linear(K, f, fixed, vals, backend)
+    u, solver = solve_linear(K, f, fixed, vals, backend)
+    name = solver.backend
     assert name == backend
     fx = np.unique(fixed)
     free = np.setdiff1d(np.arange(basis.N), fx)
@@ -67,8 +71,6 @@ def test_solve_problem_floating_body_raises(backend):
 def test_solve_problem_matches_the_condensed_solve():
     p = SENT(h=0.1, h_tip=0.01)
     sol = solve_problem(p)
-    from crackkit.fracture.lefm import dirichlet, load_vector, stiffness
-
     K = stiffness(sol.basis, sol.material)
     f = load_vector(sol.basis, sol.cmesh, p.boundary_conditions())
     fixed, vals = dirichlet(sol.basis, sol.cmesh, p.boundary_conditions())

@@ -10,7 +10,8 @@ import numpy as np
 import pytest
 
 from crackkit.errors import ParameterError
-from crackkit.fracture.lefm import solve_problem, stiffness
+from crackkit.fem.elasticity import stiffness
+from crackkit.fracture.lefm import solve_problem
 from crackkit.mesh import build_mesh
 from crackkit.problems.scb import SemiCircularBend
 from crackkit.problems.three_hole_beam import CONFIGURATIONS, HOLE_RADIUS, HOLES, ThreeHoleBeam

@@ -7,7 +7,8 @@ import scipy.sparse as sp
 import skfem
 
 import crackkit.solvers.linear as lin
-from crackkit.fem.assembly import ElasticityAssembler, boundary_dofs
+from crackkit.fem.elasticity import ElasticityAssembler
+from crackkit.fem.loads import boundary_dofs
 from crackkit.cohesive import Bilinear
 from crackkit.errors import SolverError
 from crackkit.materials import LinearElastic

@@ -6,7 +6,7 @@ import pytest
 import scipy.sparse as sp
 import skfem
 
-from crackkit.fem.assembly import ElasticityAssembler
+from crackkit.fem.elasticity import ElasticityAssembler
 from crackkit.errors import ParameterError, SolverError
 from crackkit.materials import LinearElastic
 from crackkit.solvers import available_backends, factorize

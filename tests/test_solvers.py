@@ -8,7 +8,8 @@ import skfem
 from hypothesis import given, settings, strategies as st
 
 import crackkit.solvers.linear as lin
-from crackkit.fem.assembly import ElasticityAssembler, boundary_dofs
+from crackkit.fem.elasticity import ElasticityAssembler
+from crackkit.fem.loads import boundary_dofs
 from crackkit.errors import ParameterError, SolverError
 from crackkit.materials import LinearElastic
 from crackkit.solvers import available_backends, factorize, resolve_backend, solve

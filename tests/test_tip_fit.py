@@ -14,8 +14,9 @@ from crackkit.analyses.cohesive_growth import CohesiveOptions, run_cohesive
 from crackkit.fracture.criteria.merr import MaximumEnergyReleaseRate
 from crackkit.fracture.criteria.msed import MinimumStrainEnergyDensity
 from crackkit.fracture.criteria.mts import MaximumTangentialStress
-from crackkit.analyses.lefm_growth import tip_states
-from crackkit.fracture.lefm import displacement_basis, solve_problem
+from crackkit.fracture.tipstate import tip_states
+from crackkit.fem.basis import displacement_basis
+from crackkit.fracture.lefm import solve_problem
 from crackkit.problems import SENT
 from crackkit.problems.center_crack import CenterCrack
 from crackkit.problems.cohesive_inclined import CohesiveInclined

@@ -119,19 +119,30 @@ class Registry:
         return len(self._entries)
 
 
-def parameter_names(cls: type) -> set[str] | None:
-    """Keyword parameters of ``cls``'s constructor, or ``None`` if it takes ``**kwargs``."""
+def constructor_parameters(cls: type) -> dict[str, Any] | None:
+    """Keyword parameters of ``cls``'s constructor and their defaults, or ``None`` if it takes ``**kwargs``.
+
+    The one inspector of constructor signatures: a required parameter has the default
+    ``inspect.Parameter.empty``; ``None`` also when the signature cannot be read.
+    """
     try:
         sig = inspect.signature(cls)
     except (TypeError, ValueError):
         return None
-    names = set()
+    out: dict[str, Any] = {}
     for p in sig.parameters.values():
         if p.kind is inspect.Parameter.VAR_KEYWORD:
             return None
         if p.kind in (inspect.Parameter.POSITIONAL_OR_KEYWORD, inspect.Parameter.KEYWORD_ONLY):
-            names.add(p.name)
-    return names
+            out[p.name] = p.default
+    return out
+
+
+def parameter_names(cls: type) -> set[str] | None:
+    """Keyword parameters of ``cls``'s constructor, or ``None`` if it takes ``**kwargs``
+    (:func:`constructor_parameters` without the defaults)."""
+    params = constructor_parameters(cls)
+    return None if params is None else set(params)
 
 
 # -- this process's components, for the layers below the plug-in manager ---------------------------

@@ -8,7 +8,9 @@
 ``contact_growth``        cohesive insertion in bodies in contact
 ========================  =====================================================
 
-:mod:`crackkit.analyses.base` holds the registry (``register_analysis``,
-``get_analysis``). An analysis imports only lower layers (see
+:mod:`crackkit.analyses.base` holds the protocol (``Analysis``, ``RunResult``,
+``Stop``, ``recording``, ``get_analysis``); each module's analysis class is
+registered through the hook ``crackkit_register_analyses`` by
+:mod:`crackkit.plugin.builtin`. An analysis imports only lower layers (see
 ``docs/architecture.md``).
 """

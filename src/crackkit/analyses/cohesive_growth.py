@@ -27,8 +27,6 @@ fixed load); ``energy_error = (W_ext + remesh - U_S - U_G - U_coh - U_visc) / W_
 """
 from __future__ import annotations
 
-import csv
-import json
 import math
 import time
 from dataclasses import dataclass, field, fields, replace
@@ -37,11 +35,16 @@ from typing import Any, Callable
 
 import numpy as np
 
-from .base import register_analysis
+from .base import Analysis, RunResult, Stop, recording
 from ..errors import GeometryError
+from ..fem.fields import vertex_displacement
+from ..io.run_writer import RunWriter, von_mises
+from ..io.writer import path_title, plot_path, save_xy_plot
 from ..mesh import build_mesh
 from ..validate import boolean, choice, integer, number
-from ..cohesive.insertion import kink, leading_criticality, make_criteria, tip_state
+from ..cohesive.insertion import cohesive_tip_state, model_criticality
+from ..fracture.criteria import kink, make_criteria
+from ..fracture.increment import crack_increment
 from ..cohesive.model import CohesiveCrack, CohesiveModel
 from ..cohesive.transfer import interpolate_displacement, transfer_history
 
@@ -123,18 +126,13 @@ class CohesiveOptions:
 
 
 @dataclass
-class CohesiveResult:
+class CohesiveResult(RunResult):
     """What a cohesive run produced (also written to files when ``out`` was given)."""
 
-    problem: str
-    parameters: dict
+    analysis = "cohesive"
+
     options: CohesiveOptions
-    history: list = field(default_factory=list)
-    paths: list = field(default_factory=list)
-    stop_reason: str = ""
-    wall_time: float = 0.0
     dofs: int = 0
-    out: str | None = None
     model: CohesiveModel | None = None
     u: np.ndarray | None = None
     insertions: int = 0
@@ -148,13 +146,9 @@ class CohesiveResult:
     #: whether a path grows by insertion (otherwise no criterion is involved)
     grows: bool = False
 
-    def column(self, key: str) -> np.ndarray:
-        """One column of the history as an array."""
-        return np.array([r.get(key, np.nan) for r in self.history], dtype=float)
-
     def summary(self) -> dict:
-        from .._version import __version__
-
+        """``summary.json`` of a cohesive run: peak and final force, energies, insertions, kinks."""
+        base = super().summary()
         F = self.column("force") if self.history else np.zeros(0)
         d = self.column("displacement") if self.history else np.zeros(0)
         err = self.column("energy_error") if self.history else np.zeros(0)
@@ -166,7 +160,7 @@ class CohesiveResult:
             "criteria": list(self.options.criteria) if self.grows else [],
             "steps": len(self.history) - 1 if self.history else 0, "increments": self.increments,
             "insertions": self.insertions, "cutbacks": self.cutbacks, "stop_reason": self.stop_reason,
-            "wall_time": self.wall_time, "dofs": self.dofs, "crackkit_version": __version__,
+            "wall_time": self.wall_time, "dofs": self.dofs, "crackkit_version": base["crackkit_version"],
             "peak_force": None if k is None else float(F[k]),
             "peak_displacement": None if k is None else float(d[k]),
             "final_force": last.get("force"), "final_displacement": last.get("displacement"),
@@ -256,82 +250,43 @@ def _point_at(points: np.ndarray, s: float) -> np.ndarray:
 
 
 # ---------------------------------------------------------------------------------
-class _Writer:
-    """history.csv, path.csv, summary.json, VTU fields, PNG plots of a cohesive run."""
+def cohesive_fields(model: CohesiveModel, u: np.ndarray) -> tuple:
+    """``(points, cells, point_data, cell_data)`` of a cohesive state for :meth:`RunWriter.field_step`.
 
-    def __init__(self, out: str | Path, fields: bool, plots: bool):
-        self.out = Path(out)
-        self.out.mkdir(parents=True, exist_ok=True)
-        self.fields, self.plots = fields, plots
-        self._csv = None
-        self._writer = None
-        self._columns: list[str] | None = None
-        self._series: list[dict] = []
+    Triangles with displacement and stress; the cohesive segments (lines on
+    the ``+`` face) with their largest damage and normal opening.
+    """
+    mesh = model.cmesh.mesh
+    disp = vertex_displacement(model.basis, u)
+    s = model.stress(u)
+    cells = [("triangle", mesh.t.T)]
+    ntri = mesh.t.shape[1]
+    cd = {"damage": [np.zeros(ntri)], "opening": [np.zeros(ntri)]}
+    for _, ci in model.active:
+        # '+' face vertices of each segment: interleaved DOFs, scalar node = DOF // 2 (vertices first)
+        seg = (ci.dofs_plus[0, :2] // 2).T.astype(np.int64)
+        cells.append(("line", seg))
+        cd["damage"].append(ci.damage().max(axis=1))
+        dn, _ = ci.opening(u)
+        cd["opening"].append(dn.max(axis=1))
+    pd = {"displacement": disp.T, "stress_xx": s[0], "stress_yy": s[1], "stress_xy": s[2],
+          "von_mises": von_mises(s, model.material)}
+    return mesh.p.T, cells, pd, cd
 
-    def row(self, row: dict) -> None:
-        from ..io.writer import _fmt
 
-        if self._writer is None:
-            self._columns = list(row)
-            self._csv = open(self.out / "history.csv", "w", newline="")
-            self._writer = csv.DictWriter(self._csv, fieldnames=self._columns, extrasaction="ignore")
-            self._writer.writeheader()
-        self._writer.writerow({k: _fmt(row.get(k)) for k in self._columns})
-        self._csv.flush()
+def _field(writer: RunWriter, step: int, model: CohesiveModel, u: np.ndarray) -> None:
+    if writer.fields:
+        points, cells, pd, cd = cohesive_fields(model, u)
+        writer.field_step(step, points, cells, point_data=pd, cell_data=cd)
 
-    def path(self, cracks: list) -> None:
-        from ..io.writer import write_path
 
-        write_path(self.out / "path.csv", cracks)
-
-    def field(self, step: int, model: CohesiveModel, u: np.ndarray) -> None:
-        if not self.fields:
-            return
-        import meshio
-
-        from ..fem.fields import vertex_displacement
-        from ..io.writer import _von_mises
-
-        folder = self.out / "fields"
-        folder.mkdir(exist_ok=True)
-        mesh = model.cmesh.mesh
-        disp = vertex_displacement(model.basis, u)
-        s = model.stress(u)
-        pts = np.c_[mesh.p.T, np.zeros(mesh.p.shape[1])]
-        cells = [("triangle", mesh.t.T)]
-        ntri = mesh.t.shape[1]
-        cd = {"damage": [np.zeros(ntri)], "opening": [np.zeros(ntri)]}
-        for _, ci in model.active:
-            # '+' face vertices of each segment: interleaved DOFs, scalar node = DOF // 2 (vertices first)
-            seg = (ci.dofs_plus[0, :2] // 2).T.astype(np.int64)
-            cells.append(("line", seg))
-            cd["damage"].append(ci.damage().max(axis=1))
-            dn, _ = ci.opening(u)
-            cd["opening"].append(dn.max(axis=1))
-        name = f"step_{step:04d}.vtu"
-        m = meshio.Mesh(pts, cells,
-                        point_data={"displacement": np.c_[disp.T, np.zeros(disp.shape[1])],
-                                    "stress_xx": s[0], "stress_yy": s[1], "stress_xy": s[2],
-                                    "von_mises": _von_mises(s, model.material)},
-                        cell_data=cd)
-        meshio.write(folder / name, m)
-        self._series.append({"name": f"fields/{name}", "time": step})
-        (self.out / "fields.vtu.series").write_text(
-            json.dumps({"file-series-version": "1.0", "files": self._series}, indent=1))
-
-    def finish(self, result: CohesiveResult) -> None:
-        from ..io.runfiles import write_summary
-
-        if self._csv is not None:
-            self._csv.close()
-        if result.paths:
-            self.path(result.paths)
-        summary = write_summary(self.out, result.summary())
-        if self.plots and result.history:
-            try:
-                plot_cohesive(self.out, result)
-            except Exception as exc:  # plots are a convenience: never lose the run for them
-                write_summary(self.out, {**summary, "plot_error": str(exc)})
+def _finish(writer: RunWriter, result: CohesiveResult) -> None:
+    """path.csv, summary.json and the plots of a cohesive run (on every stop)."""
+    if result.paths:
+        writer.path(result.paths)
+    if result.history:
+        writer.plot("cohesive", lambda folder: plot_cohesive(folder, result))
+    writer.finish(result.summary())
 
 
 def plot_cohesive(out: Path, result: CohesiveResult) -> None:
@@ -351,37 +306,20 @@ def plot_cohesive(out: Path, result: CohesiveResult) -> None:
         if result.reference_curve is not None:
             dp = np.linspace(ref.get("peak_opening", dd[1]), max(d.max(), ref.get("peak_opening", 0)), 100)
             ax.plot(dp, np.asarray(result.reference_curve(dp)), "k--", lw=1, label="beam theory, propagation")
-    ax.set_xlabel("displacement")
-    ax.set_ylabel("force")
-    ax.set_title(f"{result.problem}: force vs displacement")
-    ax.legend(fontsize=8)
-    fig.tight_layout()
-    fig.savefig(out / "force_displacement.png", dpi=150)
-    plt.close(fig)
+    save_xy_plot(fig, ax, out / "force_displacement.png", "displacement", "force",
+                 f"{result.problem}: force vs displacement")
 
     fig, ax = plt.subplots(figsize=(6, 4.5))
     for key, lab in (("W_ext", "W_ext"), ("U_S", "U_S"), ("U_G", "U_G"), ("U_coh", "U_coh")):
         ax.plot(d, result.column(key), label=lab)
-    ax.set_xlabel("displacement")
-    ax.set_ylabel("energy")
-    ax.legend(fontsize=8)
-    fig.tight_layout()
-    fig.savefig(out / "energy.png", dpi=150)
-    plt.close(fig)
+    save_xy_plot(fig, ax, out / "energy.png", "displacement", "energy")
 
     if result.model is not None:
-        from ..io.writer import path_title, plot_path
-
         plot_path(out / "path.png", result.model.cmesh.mesh, result.paths,
                   path_title(result.problem, "cohesive path", result.options.criterion if result.grows else None))
 
 
 # ---------------------------------------------------------------------------------
-class _Stop(Exception):
-    def __init__(self, reason: str):
-        self.reason = reason
-
-
 def _build_model(problem: Any, ccracks: list, law: Any, controls: dict) -> CohesiveModel:
     cmesh = build_mesh(problem.domain(), [c.path for c in ccracks], **controls)
     return CohesiveModel(cmesh, problem.material(), law, ccracks, problem.boundary_conditions(),
@@ -461,7 +399,7 @@ def run_cohesive(problem: Any, *, out: str | Path | None = None, progress: Calla
     n_inc = opts.increments or (opts.steps if (opts.steps and not growing) else int(params.get("steps", 50)))
     max_insert = opts.steps if (growing and opts.steps is not None) else int(params.get("insertions", 10))
     h_c = float(controls.get("h_crack") or controls.get("h_tip") or controls["h"])
-    da = opts.da if opts.da is not None else float(params.get("da") or 5.0 * h_c)
+    da = crack_increment(opts.da, problem_da=params.get("da"), h=h_c, elements=5.0)
     r_c = opts.r_c or (opts.criterion_parameters or {}).get("r_c") or params.get("r_c") or 6.0 * h_c
     sif_radius = opts.sif_radius or params.get("sif_radius")
     if sif_radius is None and hasattr(problem, "default_sif_radius"):
@@ -473,9 +411,9 @@ def run_cohesive(problem: Any, *, out: str | Path | None = None, progress: Calla
     where, comp = problem.force_measure() if hasattr(problem, "force_measure") else (None, None)
     measure = getattr(problem, "displacement_measure", lambda lam: lam)
     reference = dict(problem.reference()) if hasattr(problem, "reference") else {}
-    result = CohesiveResult(problem.name, params, opts, law=getattr(law, "name", type(law).__name__),
-                            reference=reference)
-    writer = _Writer(out, opts.fields, opts.plots) if out is not None else None
+    result = CohesiveResult(opts, problem=problem.name, parameters=params,
+                            law=getattr(law, "name", type(law).__name__), reference=reference)
+    writer = RunWriter.open(out, fields=opts.fields, plots=opts.plots)
     field_every = opts.field_every or max(1, n_inc // 10)
     result.reference_curve = getattr(problem, "propagation_force", None)
     result.grows = growing
@@ -535,8 +473,7 @@ def run_cohesive(problem: Any, *, out: str | Path | None = None, progress: Calla
              "iterations": iterations,
              "cutbacks": counters["cutbacks"], "insertions": counters["insertions"], "dofs": model.ndofs}
         result.history.append(r)
-        if writer is not None:
-            writer.row(r)
+        writer.row(r)
         counters["step"] += 1
         return r
 
@@ -544,9 +481,8 @@ def run_cohesive(problem: Any, *, out: str | Path | None = None, progress: Calla
         return [(i, e) for i, c in enumerate(model.cracks) for e in c.grow_ends if model.interfaces[i] is not None]
 
     row("start", model, u, lam, R_prev)
-    if writer is not None:
-        writer.path([c.path for c in model.cracks])
-        writer.field(0, model, u)
+    writer.path([c.path for c in model.cracks])
+    _field(writer, 0, model, u)
 
     current = {"model": model, "solver": solver, "d": d0}
 
@@ -567,8 +503,8 @@ def run_cohesive(problem: Any, *, out: str | Path | None = None, progress: Calla
         R_prev_holder[0] = step.reactions.copy()
         counters["increments"] += 1
         r = row("increment", m, step.u, step.lam1, step.reactions, step.iterations)
-        if writer is not None and (counters["increments"] % field_every == 0):
-            writer.field(r["step"], m, step.u)
+        if counters["increments"] % field_every == 0:
+            _field(writer, r["step"], m, step.u)
         if progress is not None:
             progress(min(counters["increments"], n_inc), n_inc,
                      f"lam={step.lam1:.4f} F={r['force']:.4g} a={r['crack_length']:.4g}")
@@ -579,8 +515,8 @@ def run_cohesive(problem: Any, *, out: str | Path | None = None, progress: Calla
         m = current["model"]
         worst = True
         for i, e in growing_ends(m):
-            m_old = leading_criticality(m, i, e, m.committed_state())
-            m_new = leading_criticality(m, i, e, step.state, step.u)
+            m_old = model_criticality(m, i, e, m.committed_state())
+            m_new = model_criticality(m, i, e, step.state, step.u)
             if m_old < 1.0 and m_new > 1.0 + opts.event_tol and \
                     abs(step.lam1 - step.lam0) > current["solver"].options.min_increment * 4:
                 f = float(np.clip((1.0 - m_old) / max(m_new - m_old, 1e-300), 0.1, 0.9))
@@ -589,7 +525,7 @@ def run_cohesive(problem: Any, *, out: str | Path | None = None, progress: Calla
 
     def stop(step) -> bool:
         m = current["model"]
-        return any(leading_criticality(m, i, e, m.committed_state(), step.u) >= 1.0 for i, e in growing_ends(m))
+        return any(model_criticality(m, i, e, m.committed_state(), step.u) >= 1.0 for i, e in growing_ends(m))
 
     def insert(model: CohesiveModel, u: np.ndarray) -> tuple[CohesiveModel, np.ndarray, Any, float]:
         """One round of insertions at the critical growing ends.
@@ -599,17 +535,18 @@ def run_cohesive(problem: Any, *, out: str | Path | None = None, progress: Calla
         """
         nonlocal last_K
         state = model.committed_state()
-        ends = [(i, e) for i, e in growing_ends(model) if leading_criticality(model, i, e, state, u) >= 1.0]
+        ends = [(i, e) for i, e in growing_ends(model) if model_criticality(model, i, e, state, u) >= 1.0]
         stress = model.stress(u)
         new_cracks = list(model.cracks)
         inserted.clear()
         domain = problem.domain()
         for i, e in ends:
-            tip = tip_state(model, u, i, e, stress=stress, sif_radius=sif_radius, sif_method=opts.sif_method)
+            tip = cohesive_tip_state(model, u, i, e, stress=stress, sif_radius=sif_radius,
+                                     sif_method=opts.sif_method)
             thetas = {n: kink(c, tip) for n, c in crits.items()}
             th = thetas[opts.criterion]
             if not math.isfinite(th):
-                raise _Stop(f"the criterion {opts.criterion!r} gave no direction at the tip of crack {i} "
+                raise Stop(f"the criterion {opts.criterion!r} gave no direction at the tip of crack {i} "
                             f"(end {e})")
             last_theta.update(thetas)
             last_K = (tip.K_I, tip.K_II)
@@ -624,12 +561,12 @@ def run_cohesive(problem: Any, *, out: str | Path | None = None, progress: Calla
             pos, _ = grown.path.tip(e)
             if not domain.contains(pos[None])[0] or float(domain.distance_to_boundary(pos[None])[0]) < 0.5 * da:
                 name, _ = domain.nearest_boundary(pos)
-                raise _Stop(f"the cohesive tip reached the boundary {name!r}")
+                raise Stop(f"the cohesive tip reached the boundary {name!r}")
             new_cracks[i] = grown
         try:
             new = _build_model(problem, new_cracks, law, controls)
         except GeometryError as exc:
-            raise _Stop(f"the grown geometry could not be meshed: {exc}")
+            raise Stop(f"the grown geometry could not be meshed: {exc}")
         u_new = interpolate_displacement(model.basis, u, new.basis)
         hist = transfer_history(model, new)
         E_before = sum(model.energies(u).values())
@@ -652,7 +589,7 @@ def run_cohesive(problem: Any, *, out: str | Path | None = None, progress: Calla
                 if lower == 0.0:
                     break
         if not st.converged:
-            raise _Stop(f"equilibrium could not be restored after inserting a cohesive segment at load "
+            raise Stop(f"equilibrium could not be restored after inserting a cohesive segment at load "
                         f"parameter {lam:.6g} (the growth is unstable at this load: past the peak under "
                         f"displacement control): {st.reason}: {st.message}")
         new.commit(st.state)
@@ -676,7 +613,13 @@ def run_cohesive(problem: Any, *, out: str | Path | None = None, progress: Calla
         result.paths = [c.path for c in new.cracks]
         return new, st.u, st, lam_eq
 
-    try:
+    def on_error() -> None:
+        result.insertions, result.increments = counters["insertions"], counters["increments"]
+        result.cutbacks = counters["cutbacks"]
+        result.wall_time = time.perf_counter() - t_start
+        _finish(writer, result)
+
+    with recording(result, lambda: f"step {counters['step']}", on_error):
         base_viscosity = model.viscosity
         stabilized_until: float | None = None
         strength = 0.0
@@ -708,7 +651,7 @@ def run_cohesive(problem: Any, *, out: str | Path | None = None, progress: Calla
                 hint = (" (a limit point: with displacement control this is a snap-back, unstable growth; "
                         "a viscous regularisation (viscosity > 0, or a larger stabilization) can follow it, "
                         "and finer cohesive elements make it smaller)") if exc.reason == "min-increment" else ""
-                raise _Stop(f"the Newton solver failed: {exc}{hint}")
+                raise Stop(f"the Newton solver failed: {exc}{hint}")
             counters["cutbacks"] += run.cutbacks
             u, lam = run.u, run.lam
             if run.steps:
@@ -723,51 +666,43 @@ def run_cohesive(problem: Any, *, out: str | Path | None = None, progress: Calla
             # insertions at this load while leading points are critical
             for _ in range(opts.max_insertions_per_load):
                 if counters["insertions"] >= max_insert:
-                    raise _Stop(f"maximum number of insertions reached ({max_insert})")
+                    raise Stop(f"maximum number of insertions reached ({max_insert})")
                 model, u, st, lam = insert(model, u)
                 current["model"] = model
                 result.model, result.u, result.dofs = model, u, model.ndofs
                 r = row("insertion", model, u, lam, st.reactions, st.iterations)
-                if writer is not None:
-                    writer.path([c.path for c in model.cracks])
-                    writer.field(r["step"], model, u)
+                writer.path([c.path for c in model.cracks])
+                _field(writer, r["step"], model, u)
                 if progress is not None:
                     progress(counters["insertions"], max_insert,
                              f"insertion {counters['insertions']}: theta={r['theta_deg']:.2f} deg at lam={lam:.4f}")
                 still = [(i, e) for i, e in growing_ends(model)
-                         if leading_criticality(model, i, e, model.committed_state(), u) >= 1.0]
+                         if model_criticality(model, i, e, model.committed_state(), u) >= 1.0]
                 if not still:
                     break
             else:
-                raise _Stop(f"{opts.max_insertions_per_load} insertions at a fixed load: unstable growth "
+                raise Stop(f"{opts.max_insertions_per_load} insertions at a fixed load: unstable growth "
                             "(raise max_insertions_per_load to follow it)")
         result.stop_reason = "final load reached"
-    except _Stop as stop_:
-        result.stop_reason = stop_.reason
-    except BaseException as exc:  # an error or Ctrl-C: keep the steps done, say why and where in summary.json
-        from ..io.runfiles import stop_reason
-
-        result.stop_reason = stop_reason(exc, f"step {counters['step']}")
-        result.insertions, result.increments = counters["insertions"], counters["increments"]
-        result.cutbacks = counters["cutbacks"]
-        result.wall_time = time.perf_counter() - t_start
-        if writer is not None:
-            writer.finish(result)
-        raise
     result.paths = [c.path for c in current["model"].cracks]
     result.insertions = counters["insertions"]
     result.increments = counters["increments"]
     result.cutbacks = counters["cutbacks"]
     result.wall_time = time.perf_counter() - t_start
     result.out = None if out is None else str(out)
-    if writer is not None:
-        if result.history and (result.history[-1]["step"] % field_every != 0):
-            writer.field(result.history[-1]["step"], current["model"], result.u)
-        writer.finish(result)
+    if result.history and (result.history[-1]["step"] % field_every != 0):
+        _field(writer, result.history[-1]["step"], current["model"], result.u)
+    _finish(writer, result)
     return result
 
 
-@register_analysis("cohesive")
 def cohesive_analysis(problem: Any, *, out: Any = None, progress: Callable | None = None, **options: Any):
     """``crackkit run`` entry point of problems with ``analysis = "cohesive"``."""
     return run_cohesive(problem, out=out, progress=progress, **options)
+
+
+class CohesiveAnalysis(Analysis):
+    """``analysis = "cohesive"``: cohesive zones, growth by cohesive insertion."""
+
+    name = "cohesive"
+    run = staticmethod(cohesive_analysis)

@@ -25,17 +25,17 @@ Files written into ``out``:
 """
 from __future__ import annotations
 
-import csv
-import json
-from pathlib import Path
+from dataclasses import dataclass, fields as dataclass_fields
 from typing import Any
 
 import numpy as np
 
-from .base import register_analysis
+from .base import Analysis, RunResult, recording
+from ..contact.search import shape
 from ..contact.solver import ContactModel, ContactResult, StepRecord, solve
+from ..io.run_writer import RunWriter
 
-__all__ = ["run_contact", "ContactWriter", "nodal_contact_fields"]
+__all__ = ["run_contact", "ContactRunResult", "ContactAnalysis", "contact_fields", "nodal_contact_fields"]
 
 
 def nodal_contact_fields(model: ContactModel) -> list[dict[str, np.ndarray]]:
@@ -50,8 +50,6 @@ def nodal_contact_fields(model: ContactModel) -> list[dict[str, np.ndarray]]:
         if pts is None or surf.verts is None or len(pts.p) == 0:
             continue
         f = out[surf.owner]
-        from ..contact.search import shape
-
         N, _, _ = shape(surf.nn, pts.xi)
         wN = N[:, :2] * pts.wj[:, None]
         v = surf.verts[pts.facet]
@@ -68,84 +66,54 @@ def nodal_contact_fields(model: ContactModel) -> list[dict[str, np.ndarray]]:
     return out
 
 
-class ContactWriter:
-    """Writes ``history.csv``, VTU fields and ``summary.json`` of a contact run."""
+@dataclass
+class ContactRunResult(RunResult, ContactResult):
+    """A contact run: the :class:`~crackkit.contact.solver.ContactResult` of the schedule, a :class:`RunResult`."""
 
-    def __init__(self, out: Any, fields: bool = True):
-        self.out = Path(out)
-        self.out.mkdir(parents=True, exist_ok=True)
-        self.fields = fields
-        self._csv = None
-        self._writer = None
-        self._series: list[dict] = []
-        self.result: ContactResult | None = None
+    analysis = "contact"
 
-    def step(self, result: ContactResult, rec: StepRecord) -> None:
-        self.result = result  # what there is, should the run stop part-way
-        row = rec.row()
-        if self._writer is None:
-            self._csv = open(self.out / "history.csv", "w", newline="")
-            self._writer = csv.DictWriter(self._csv, fieldnames=list(row), extrasaction="ignore")
-            self._writer.writeheader()
-        self._writer.writerow({k: (f"{v:.10g}" if isinstance(v, float) else v) for k, v in row.items()})
-        self._csv.flush()
-        if self.fields:
-            self._write_fields(result, rec)
+    def summary(self) -> dict:
+        """:meth:`ContactResult.summary` (with the problem's figures in ``extra``)."""
+        return ContactResult.summary(self)
 
-    def _write_fields(self, result: ContactResult, rec: StepRecord) -> None:
-        import meshio
 
-        model = result.model
-        folder = self.out / "fields"
-        folder.mkdir(exist_ok=True)
-        pts_all, cells, body_id, data = [], [], [], {}
-        nodal = nodal_contact_fields(model)
-        off = 0
-        for i, b in enumerate(model.mb.bodies):
-            m = b.skmesh
-            nd = b.model.basis.nodal_dofs[0]
-            x = result.x[model.mb.offsets[i]:model.mb.offsets[i + 1]]
-            u = np.stack([x[2 * nd], x[2 * nd + 1]], axis=1)
-            p = b.model.basis.doflocs[:, nd].T
-            pts_all.append(np.c_[p, np.zeros(len(p))])
-            cells.append(m.t.T + off)
-            body_id.append(np.full(m.t.shape[1], i))
-            data.setdefault("displacement", []).append(np.c_[u, np.zeros(len(u))])
-            for k, v in nodal[i].items():
-                data.setdefault(k, []).append(v)
-            off += len(p)
-        mesh = meshio.Mesh(np.vstack(pts_all), [("triangle", np.vstack(cells))],
-                           point_data={k: np.concatenate(v) for k, v in data.items()},
-                           cell_data={"body": [np.concatenate(body_id)]})
-        name = f"step_{rec.step:04d}.vtu"
-        meshio.write(folder / name, mesh)
-        # the slave integration points
-        xs, ps, ts, gs, ss = [], [], [], [], []
-        for pr in model.pairs:
-            q = pr.last
-            if q is None or len(q.p) == 0:
-                continue
-            xs.append(q.x)
-            ps.append(q.p)
-            ts.append(q.tau)
-            gs.append(q.gap)
-            ss.append(np.where(q.p > 0, np.where(q.slip, 2, 1), 0))
-        if xs:
-            X = np.vstack(xs)
-            cm = meshio.Mesh(np.c_[X, np.zeros(len(X))], [("vertex", np.arange(len(X))[:, None])],
-                             point_data={"pressure": np.concatenate(ps), "shear": np.concatenate(ts),
-                                         "gap": np.concatenate(gs), "slip_state": np.concatenate(ss)})
-            meshio.write(folder / f"contact_{rec.step:04d}.vtu", cm)
-        self._series.append({"name": f"fields/{name}", "time": rec.t})
-        (self.out / "fields.vtu.series").write_text(
-            json.dumps({"file-series-version": "1.0", "files": self._series}, indent=1))
-
-    def finish(self, summary: dict) -> None:
-        if self._csv is not None:
-            self._csv.close()
-        from ..io.runfiles import write_summary
-
-        write_summary(self.out, summary)
+def contact_fields(model: ContactModel, x: np.ndarray, step: int, writer: RunWriter, t: float) -> None:
+    """``fields/step_NNNN.vtu`` (all bodies, reference configuration) and ``fields/contact_NNNN.vtu``."""
+    pts_all, cells, body_id, data = [], [], [], {}
+    nodal = nodal_contact_fields(model)
+    off = 0
+    for i, b in enumerate(model.mb.bodies):
+        m = b.skmesh
+        nd = b.model.basis.nodal_dofs[0]
+        xb = x[model.mb.offsets[i]:model.mb.offsets[i + 1]]
+        u = np.stack([xb[2 * nd], xb[2 * nd + 1]], axis=1)
+        p = b.model.basis.doflocs[:, nd].T
+        pts_all.append(p)
+        cells.append(m.t.T + off)
+        body_id.append(np.full(m.t.shape[1], i))
+        data.setdefault("displacement", []).append(u)
+        for k, v in nodal[i].items():
+            data.setdefault(k, []).append(v)
+        off += len(p)
+    writer.field_step(step, np.vstack(pts_all), [("triangle", np.vstack(cells))],
+                      point_data={k: np.concatenate(v) for k, v in data.items()},
+                      cell_data={"body": [np.concatenate(body_id)]}, time=t)
+    # the slave integration points
+    xs, ps, ts, gs, ss = [], [], [], [], []
+    for pr in model.pairs:
+        q = pr.last
+        if q is None or len(q.p) == 0:
+            continue
+        xs.append(q.x)
+        ps.append(q.p)
+        ts.append(q.tau)
+        gs.append(q.gap)
+        ss.append(np.where(q.p > 0, np.where(q.slip, 2, 1), 0))
+    if xs:
+        X = np.vstack(xs)
+        writer.field_file(f"fields/contact_{step:04d}.vtu", X, [("vertex", np.arange(len(X))[:, None])],
+                          point_data={"pressure": np.concatenate(ps), "shear": np.concatenate(ts),
+                                      "gap": np.concatenate(gs), "slip_state": np.concatenate(ss)})
 
 
 def run_contact(problem: Any, *, out: Any = None, progress: Any = None, steps: int | None = None,
@@ -168,21 +136,28 @@ def run_contact(problem: Any, *, out: Any = None, progress: Any = None, steps: i
     """
     setup = problem.contact_setup()
     model = ContactModel(setup.bodies, setup.pairs, setup.rigid)
-    writer = ContactWriter(out, fields) if out is not None else None
-    try:
-        res = solve(model, t_end=setup.t_end, steps=int(steps or setup.steps), backend=solver or "auto",
-                    on_step=writer.step if writer else None, progress=progress,
-                    seat_substeps=getattr(setup, "seat_substeps", 0))
-    except BaseException as exc:  # an error or Ctrl-C: keep the steps done, say why and where in summary.json
-        if writer is not None:
-            from ..io.runfiles import stop_reason
+    writer = RunWriter.open(out, fields=fields, digits=10)
+    partial: list[ContactResult] = []
 
-            done = writer.result.steps if writer.result is not None else []
-            part = writer.result.summary() if done else {"steps": 0}
-            writer.finish({**part, "stop_reason": stop_reason(exc, f"step {done[-1].step + 1 if done else 1}"),
-                           "problem": getattr(problem, "name", ""),
-                           "parameters": dict(getattr(problem, "params", {}))})
-        raise
+    def on_step(result: ContactResult, rec: StepRecord) -> None:
+        partial[:] = [result]  # what there is, should the run stop part-way
+        writer.row(rec.row())
+        if writer.fields:
+            contact_fields(result.model, result.x, rec.step, writer, rec.t)
+
+    problem_info = {"problem": getattr(problem, "name", ""), "parameters": dict(getattr(problem, "params", {}))}
+    part = ContactRunResult(model, np.zeros(0), **problem_info)
+
+    def on_error() -> None:
+        done = partial[0].steps if partial else []
+        head = partial[0].summary() if done else {"steps": 0}
+        writer.finish({**head, "stop_reason": part.stop_reason, **problem_info})
+
+    with recording(part, lambda: f"step {partial[0].steps[-1].step + 1 if partial and partial[0].steps else 1}",
+                   on_error):
+        res = solve(model, t_end=setup.t_end, steps=int(steps or setup.steps), backend=solver or "auto",
+                    on_step=on_step if out is not None else None, progress=progress,
+                    seat_substeps=getattr(setup, "seat_substeps", 0))
     if hasattr(problem, "contact_summary") and res.steps:
         res.extra.update(problem.contact_summary(res))
     res.extra["problem"] = getattr(problem, "name", "")
@@ -190,13 +165,20 @@ def run_contact(problem: Any, *, out: Any = None, progress: Any = None, steps: i
     res.extra["dofs"] = model.mb.ndofs
     res.extra["penalties"] = {pr.name: {"eps_N": pr.eps, "eps_T": pr.eps_t, "scheme": pr.scheme,
                                         "segmented": pr.segmented} for pr in model.pairs}
-    if writer is not None:
-        writer.finish(res.summary())
-    return res
+    result = ContactRunResult(**{f.name: getattr(res, f.name) for f in dataclass_fields(ContactResult)}, **problem_info,
+                              history=[r.row() for r in res.steps], out=None if out is None else str(out))
+    writer.finish(result.summary())
+    return result
 
 
-@register_analysis("contact")
 def contact_analysis(problem: Any, *, out: Any = None, progress: Any = None, **options: Any) -> ContactResult:
     """Quasi-static frictional contact (:func:`run_contact`)."""
     keep = {k: options[k] for k in ("steps", "solver", "fields") if k in options}
     return run_contact(problem, out=out, progress=progress, **keep)
+
+
+class ContactAnalysis(Analysis):
+    """``analysis = "contact"``: quasi-static frictional contact."""
+
+    name = "contact"
+    run = staticmethod(contact_analysis)

@@ -34,7 +34,7 @@ The loop
    from a least-squares fit of Williams' expansion (orders -3..7, both
    modes, :func:`crackkit.fracture.tipfit.fit_williams`) to the body's displacements
    in an annulus ``r_in <= r <= r_out`` (``sif_method="fit"``, the default;
-   criteria created with ``source="k"``). :func:`fit_radii`: ``r_in =
+   criteria created with ``source="k"``). :func:`~crackkit.fracture.tipstate.fit_radii`: ``r_in =
    max(2 l_load, 3 h_tip)`` (``l_load``: the loaded, not fully broken,
    cohesive length behind the tip, :func:`loaded_length`), ``r_out = 4
    r_in``, capped at 0.9 times the distance to the nearest boundary (the
@@ -105,7 +105,6 @@ step``, and per insertion, ``event = insertion``), ``summary.json``,
 """
 from __future__ import annotations
 
-import csv
 import math
 import time
 from dataclasses import dataclass, field
@@ -114,13 +113,21 @@ from typing import Any, Callable, Sequence
 
 import numpy as np
 
-from .base import register_analysis
+from .base import Analysis, RunResult, Stop, recording
 from ..errors import GeometryError, ParameterError
+from ..io.run_writer import RunWriter
+from ..io.writer import path_title, plot_path, save_xy_plot
 from ..validate import boolean, integer, number
 from ..contact.solver import ContactModel, newton
+from ..cohesive.insertion import leading_criticality
+from ..fem.fields import nodal_stress
+from ..fracture.criteria import kink, make_criteria
+from ..fracture.increment import crack_increment
+from ..fracture.tip import TipState
+from ..fracture.tipstate import TipK, fit_radii, tip_k, tip_state
 
-__all__ = ["ContactGrowthResult", "grow_contact", "leading_criticality", "tip_state", "fit_radii",
-           "loaded_length", "contact_distance"]
+__all__ = ["ContactGrowthResult", "grow_contact", "body_criticality", "body_tip_state", "loaded_length",
+           "contact_distance"]
 
 
 # ---------------------------------------------------------------------------------
@@ -138,22 +145,10 @@ def _vector_basis(body: Any) -> Any:
     return skfem.Basis(body.skmesh, skfem.ElementVector(elem()))
 
 
-def _leading_index(ci: Any, end: int) -> int | None:
-    """Flat index of the leading point of interface ``ci`` at path end ``end`` (None if none can open)."""
-    path = np.asarray(ci.path, float)
-    s = ci.interface.quadrature_arclength(path.T).ravel()
-    length = float(np.sum(np.linalg.norm(np.diff(path, axis=0), axis=1)))
-    seg = float(np.min(ci.interface.segment_lengths()))
-    tol = max(1e-9 * max(length, 1.0), 1e-6 * seg)
-    ok = s < length - tol if end == -1 else s > tol
-    if not np.any(ok):
-        return None
-    cand = np.flatnonzero(ok)
-    return int(cand[np.argmax(s[cand])] if end == -1 else cand[np.argmin(s[cand])])
-
-
-def leading_criticality(ci: Any, end: int, trial: bool = False) -> float:
+def body_criticality(ci: Any, end: int, trial: bool = False) -> float:
     """Criticality (< 1 intact, 1 onset, 2 broken) of the leading point of a :class:`BodyCohesive`.
+
+    :func:`crackkit.cohesive.insertion.leading_criticality` of the body's interface along its path.
 
     Parameters
     ----------
@@ -164,13 +159,10 @@ def leading_criticality(ci: Any, end: int, trial: bool = False) -> float:
     trial : bool
         Read the trial history of the last assembly instead of the committed one.
     """
-    from ..cohesive.insertion import criticality
-
-    k = _leading_index(ci, end)
-    if k is None:
-        return 0.0
-    st = ci.trial if trial else ci.interface.state
-    return float(criticality(ci.law, {key: np.asarray(v).ravel()[k] for key, v in st.items()}))
+    path = np.asarray(ci.path, float)
+    length = float(np.sum(np.linalg.norm(np.diff(path, axis=0), axis=1)))
+    return leading_criticality(ci.interface, ci.interface.quadrature_arclength(path.T), length, end,
+                               ci.trial if trial else ci.interface.state)
 
 
 def loaded_length(ci: Any, end: int) -> float:
@@ -212,46 +204,23 @@ def contact_distance(model: ContactModel, body_index: int, pos: Any) -> float:
     return d
 
 
-def fit_radii(l_load: float, h_tip: float, *, d_boundary: float = math.inf, d_contact: float = math.inf,
-              radii: tuple[float, float] | None = None) -> tuple[float, float]:
-    """Annulus ``(r_in, r_out)`` of the Williams fit at a cohesive tip of a contact body.
+def body_tip_state(body: Any, u_body: np.ndarray, path: Any, end: int, *, stress: np.ndarray | None = None,
+                   sif_method: str = "none", radii: tuple[float, float] | None = None, ci: Any = None,
+                   d_boundary: float = math.inf, d_contact: float = math.inf, h_tip: float | None = None,
+                   info: dict | None = None) -> TipState:
+    """The :class:`~crackkit.fracture.tip.TipState` at the cohesive tip ``path.tip(end)`` of a contact body.
 
-    ``r_in = max(2 l_load, 3 h_tip)`` (beyond the loaded faces, the process
-    zone), ``r_out = 4 r_in``, then ``r_out`` capped at ``0.9 d_boundary``
-    (the radius of convergence of the series: the nearest boundary other
-    than the crack's own faces, on the wedge the slot bottom at the mouth)
-    and at ``0.9 d_contact`` (the nearest active contact point on the body:
-    faces loaded by the tool are not traction-free), and ``r_in`` at
-    ``r_out / 2``.
-    """
-    if radii is not None:
-        r_in, r_out = (float(r) for r in radii)
-        return r_in, r_out
-    r_in = max(2.0 * float(l_load), 3.0 * float(h_tip))
-    r_out = min(4.0 * r_in, 0.9 * d_boundary, 0.9 * d_contact)
-    return min(r_in, 0.5 * r_out), r_out
-
-
-def tip_state(body: Any, u_body: np.ndarray, path: Any, end: int, *, stress: np.ndarray | None = None,
-              sif_method: str = "none", radii: tuple[float, float] | None = None, ci: Any = None,
-              d_boundary: float = math.inf, d_contact: float = math.inf, h_tip: float | None = None,
-              info: dict | None = None) -> Any:
-    """The :class:`~crackkit.fracture.tip.TipState` at the cohesive tip ``path.tip(end)``.
-
-    Always with an :class:`~crackkit.fem.fields.FESampler` of the FE stress (for
-    criteria with ``source="fields"``). ``sif_method="none"``: ``K_I = K_II =
-    0`` (only field criteria can use the state). ``sif_method="fit"``:
-    ``K_I``, ``K_II`` from :func:`crackkit.fracture.tipfit.fit_williams` on the
-    displacements in the annulus :func:`fit_radii` (``radii``, or from the
-    :func:`loaded_length` of the interface ``ci``, the element size
-    ``h_tip`` and the distances ``d_boundary``, ``d_contact``); ``info``
-    (a dict) receives ``r_in``, ``r_out``, ``l_load``, ``T``, ``residual``,
+    Built by :func:`crackkit.fracture.tipstate.tip_state`, always with an
+    :class:`~crackkit.fem.fields.FESampler` of the FE stress (for criteria with
+    ``source="fields"``). ``sif_method="none"``: ``K_I = K_II = 0`` (only field
+    criteria can use the state). ``sif_method="fit"``: ``K_I``, ``K_II`` from
+    :func:`crackkit.fracture.tipstate.tip_k` (the Williams fit) on the displacements in
+    the annulus :func:`crackkit.fracture.tipstate.fit_radii` (``radii``, or from the
+    :func:`loaded_length` of the interface ``ci``, the element size ``h_tip`` and
+    the distances ``d_boundary``, ``d_contact``, each capped at 0.9); ``info`` (a
+    dict) receives ``r_in``, ``r_out``, ``l_load``, ``T``, ``residual``,
     ``points`` of the fit. A failed fit raises.
     """
-    from ..errors import ParameterError
-    from ..fem.fields import FESampler, nodal_stress
-    from ..fracture.tip import TipState
-
     if sif_method not in ("none", "fit"):
         raise ParameterError("sif_method", sif_method, "none or fit")
     mat = _linear_material(body.material)
@@ -260,23 +229,19 @@ def tip_state(body: Any, u_body: np.ndarray, path: Any, end: int, *, stress: np.
         basis = _vector_basis(body)
         stress = nodal_stress(basis, u_body[:body.model.n_u], mat)
     pos, direction = path.tip(end)
-    sampler = FESampler(body.skmesh, stress, pos, direction)
-    K_I = K_II = 0.0
+    k = TipK()
     if sif_method == "fit":
-        from ..fracture.tipfit import fit_williams
-
         l_load = loaded_length(ci, end) if ci is not None else float("nan")
-        if radii is None:
-            if ci is None or h_tip is None:
-                raise ParameterError("radii", None, "(r_in, r_out), or the interface ci and h_tip")
-        r_in, r_out = fit_radii(l_load, h_tip or 0.0, d_boundary=d_boundary, d_contact=d_contact, radii=radii)
-        f = fit_williams(basis or _vector_basis(body), u_body[:body.model.n_u], mat, pos, direction,
-                         np.asarray(path.points, float), r_in=r_in, r_out=r_out, end=end)
-        K_I, K_II = f.K_I, f.K_II
+        if radii is None and (ci is None or h_tip is None):
+            raise ParameterError("radii", None, "(r_in, r_out), or the interface ci and h_tip")
+        r_in, r_out = fit_radii(l_load, h_tip or 0.0, (d_boundary, d_contact), cap=0.9, radii=radii)
+        k = tip_k("fit", basis or _vector_basis(body), u_body[:body.model.n_u], mat, pos, direction, path.points,
+                  end, radii=(r_in, r_out))
         if info is not None:
+            f = k.fit
             info.update(r_in=r_in, r_out=r_out, l_load=l_load, T=f.T, residual=f.residual, points=f.points,
                         d_boundary=d_boundary, d_contact=d_contact)
-    return TipState(float(K_I), float(K_II), mat, None, (float(pos[0]), float(pos[1])), float(direction), sampler)
+    return tip_state(pos, direction, mat, K_I=k.K_I, K_II=k.K_II, mesh=body.skmesh, stress=stress)
 
 
 # ---------------------------------------------------------------------------------
@@ -425,38 +390,29 @@ def transfer_state(old: ContactModel, new: ContactModel, x_old: np.ndarray) -> t
 
 # ---------------------------------------------------------------------------------
 @dataclass
-class ContactGrowthResult:
+class ContactGrowthResult(RunResult):
     """What :func:`grow_contact` produced (also written to files when ``out`` was given)."""
 
-    problem: str
-    parameters: dict
+    analysis = "contact-growth"
+
     criterion: str
     criteria: tuple
     da: float
     r_c: float
     sif_method: str = "fit"
-    history: list = field(default_factory=list)
     kinks: list = field(default_factory=list)
-    paths: list = field(default_factory=list)
-    stop_reason: str = ""
     insertions: int = 0
     steps: int = 0
     cutbacks: int = 0
-    wall_time: float = 0.0
     model: ContactModel | None = None
     x: np.ndarray | None = None
-    out: str | None = None
     notes: list = field(default_factory=list)
     friction_transfer: str = ""
     extra: dict = field(default_factory=dict)
 
-    def column(self, key: str, event: str | None = None) -> np.ndarray:
-        """One column of the history (rows of one ``event`` only, if given)."""
-        return np.array([r.get(key, np.nan) for r in self.history if event is None or r["event"] == event], float)
-
     def summary(self) -> dict:
-        from .._version import __version__
-
+        """``summary.json`` of a contact-growth run: energies, peak force, insertions, kinks, the final path."""
+        base = super().summary()
         err = self.column("energy_error")
         last = self.history[-1] if self.history else {}
         F = self.column("force")
@@ -465,7 +421,8 @@ class ContactGrowthResult:
                 "criterion": self.criterion, "criteria": list(self.criteria), "da": self.da, "r_c": self.r_c,
                 "sif_method": self.sif_method,
                 "steps": self.steps, "insertions": self.insertions, "cutbacks": self.cutbacks,
-                "stop_reason": self.stop_reason, "wall_time": self.wall_time, "crackkit_version": __version__,
+                "stop_reason": self.stop_reason, "wall_time": self.wall_time,
+                "crackkit_version": base["crackkit_version"],
                 "max_energy_error": float(np.nanmax(np.abs(err[1:]))) if err.size > 1 else 0.0,
                 "W_ext": last.get("W_ext"), "U_S": last.get("U_S"), "U_coh": last.get("U_coh"),
                 "U_G": last.get("U_G"), "U_f": last.get("U_f"), "remesh_energy": last.get("remesh_energy"),
@@ -474,11 +431,6 @@ class ContactGrowthResult:
                 "final_crack_length": last.get("crack_length"), "final_broken_length": last.get("broken_length"),
                 "kinks": self.kinks, "notes": self.notes, "friction_transfer": self.friction_transfer,
                 "final_path": [c.points.tolist() for c in self.paths], **self.extra}
-
-
-class _Stop(Exception):
-    def __init__(self, reason: str):
-        self.reason = reason
 
 
 def _options(criterion, criteria, criterion_parameters, da, insertions, options) -> dict:
@@ -546,20 +498,17 @@ def grow_contact(problem: Any, *, out: str | Path | None = None, progress: Calla
     sif_method : {"fit", "none"}
         ``"fit"`` (default): ``K_I``, ``K_II`` at the cohesive tip from the
         Williams fit (:func:`crackkit.fracture.tipfit.fit_williams`) in the annulus
-        :func:`fit_radii`, criteria driven by K (``source="k"``). ``"none"``:
+        :func:`~crackkit.fracture.tipstate.fit_radii`, criteria driven by K (``source="k"``). ``"none"``:
         no K, the criteria read the FE stress at ``r_c`` (``source="fields"``;
         the behaviour before the fit).
     radii : (float, float), optional
-        Fixed annulus ``(r_in, r_out)`` of the fit (default :func:`fit_radii`
+        Fixed annulus ``(r_in, r_out)`` of the fit (default :func:`~crackkit.fracture.tipstate.fit_radii`
         at every insertion).
 
     Returns
     -------
     ContactGrowthResult
     """
-    from ..cohesive.insertion import kink, make_criteria
-    from ..fem.fields import nodal_stress
-
     for need in ("growing_cracks", "contact_setup"):
         if not callable(getattr(problem, need, None)):
             raise ParameterError("problem", getattr(problem, "name", type(problem).__name__),
@@ -568,12 +517,11 @@ def grow_contact(problem: Any, *, out: str | Path | None = None, progress: Calla
     opts = _options(criterion, criteria, criterion_parameters, da, insertions, {})
     max_insert = opts["insertions"] if opts["insertions"] is not None else int(params.get("insertions") or 10)
     h_c = params.get("h_cohesive")
-    da = opts["da"] or (float(params["da"]) if params.get("da") else None)
     r_c = r_c if r_c is not None else (criterion_parameters or {}).get("r_c", params.get("r_c"))
-    if (da is None or r_c is None) and h_c is None:
-        raise ParameterError("da / r_c", (da, r_c), "given, or a problem parameter h_cohesive (cohesive element "
-                             "size) to default them to 4 h_cohesive")
-    da = float(da if da is not None else 4.0 * float(h_c))
+    if (opts["da"] is None and not params.get("da") or r_c is None) and h_c is None:
+        raise ParameterError("da / r_c", (opts["da"] or params.get("da") or None, r_c), "given, or a problem "
+                             "parameter h_cohesive (cohesive element size) to default them to 4 h_cohesive")
+    da = crack_increment(opts["da"], problem_da=params.get("da"), h=h_c, elements=4.0)
     r_c = number("r_c", r_c if r_c is not None else 4.0 * float(h_c), gt=0.0)
     event_tol = number("event_tol", event_tol, gt=0.0)
     backoff = boolean("backoff", backoff)
@@ -617,9 +565,9 @@ def grow_contact(problem: Any, *, out: str | Path | None = None, progress: Calla
     disp_of = getattr(problem, "contact_displacement", None)
     broken_of = getattr(problem, "broken_length", None)
     names = list(opts["criteria"])
-    result = ContactGrowthResult(getattr(problem, "name", type(problem).__name__), params, criterion,
-                                 tuple(names), da, r_c, sif_method=sif_method)
-    writer = _Writer(out) if out is not None else None
+    result = ContactGrowthResult(criterion, tuple(names), da, r_c, sif_method=sif_method,
+                                 problem=getattr(problem, "name", type(problem).__name__), parameters=params)
+    writer = RunWriter.open(out, plots=plots)
     t_start = time.perf_counter()
 
     # the start: equilibrium at t = 0 (initial penetrations), fresh histories
@@ -642,7 +590,7 @@ def grow_contact(problem: Any, *, out: str | Path | None = None, progress: Calla
 
     def critical(m: ContactModel, trial: bool = False) -> float:
         _, b = body_of(m)
-        return max((leading_criticality(b.interfaces[k], e, trial) for k, e in ends(m)), default=0.0)
+        return max((body_criticality(b.interfaces[k], e, trial) for k, e in ends(m)), default=0.0)
 
     def row(event: str, m: ContactModel, x: np.ndarray, t: float, e: dict, its: int = 0) -> dict:
         last_e.update({k: e[k] for k in last_e})
@@ -669,8 +617,7 @@ def grow_contact(problem: Any, *, out: str | Path | None = None, progress: Calla
             for key in ("normal", "tangential", "active", "slipping"):
                 r[f"{pname}:{key}"] = f[key]
         result.history.append(r)
-        if writer is not None:
-            writer.row(r)
+        writer.row(r)
         counters["row"] += 1
         return r
 
@@ -680,7 +627,7 @@ def grow_contact(problem: Any, *, out: str | Path | None = None, progress: Calla
         u_b = x[m.mb.offsets[i]:m.mb.offsets[i + 1]]
         stress = nodal_stress(_vector_basis(b), u_b[:b.model.n_u], _linear_material(b.material))
         for k, e in ends(m):
-            if leading_criticality(b.interfaces[k], e) < 1.0:
+            if body_criticality(b.interfaces[k], e) < 1.0:
                 continue
             fit: dict = {}
             if sif_method == "fit":
@@ -688,18 +635,18 @@ def grow_contact(problem: Any, *, out: str | Path | None = None, progress: Calla
                 d_b = math.inf if domain is None else float(domain.distance_to_boundary(
                     np.asarray(pos0, float)[None])[0])
                 try:
-                    tip = tip_state(b, u_b, cracks[k].path, e, stress=stress, sif_method="fit", radii=radii,
-                                    ci=b.interfaces[k], h_tip=float(getattr(b.mesh, "h_tip", 0.0) or 0.0),
-                                    d_boundary=d_b, d_contact=contact_distance(m, i, pos0), info=fit)
+                    tip = body_tip_state(b, u_b, cracks[k].path, e, stress=stress, sif_method="fit", radii=radii,
+                                         ci=b.interfaces[k], h_tip=float(getattr(b.mesh, "h_tip", 0.0) or 0.0),
+                                         d_boundary=d_b, d_contact=contact_distance(m, i, pos0), info=fit)
                 except Exception as exc:
-                    raise _Stop(f"the Williams fit failed at the tip of crack {k} (end {e}): {exc}")
+                    raise Stop(f"the Williams fit failed at the tip of crack {k} (end {e}): {exc}")
                 fit.update(K_I=tip.K_I, K_II=tip.K_II)
             else:
-                tip = tip_state(b, u_b, cracks[k].path, e, stress=stress)
+                tip = body_tip_state(b, u_b, cracks[k].path, e, stress=stress)
             thetas = {n: kink(c, tip) for n, c in crits.items()}
             th = thetas[criterion]
             if not math.isfinite(th):
-                raise _Stop(f"the criterion {criterion!r} gave no direction at the tip of crack {k} (end {e})")
+                raise Stop(f"the criterion {criterion!r} gave no direction at the tip of crack {k} (end {e})")
             last_theta.update(thetas)
             result.kinks.append({"row": counters["row"], "t": t, "crack": k, "end": e, "x": tip.position[0],
                                  "y": tip.position[1], "direction_deg": math.degrees(tip.direction),
@@ -710,12 +657,12 @@ def grow_contact(problem: Any, *, out: str | Path | None = None, progress: Calla
             pos, _ = grown.path.tip(e)
             if domain is not None and (not domain.contains(pos[None])[0]
                                        or float(domain.distance_to_boundary(pos[None])[0]) < 0.5 * da):
-                raise _Stop(f"the cohesive tip reached the boundary {domain.nearest_boundary(pos)[0]!r}")
+                raise Stop(f"the cohesive tip reached the boundary {domain.nearest_boundary(pos)[0]!r}")
             cracks[k] = grown
         try:
             st = problem.contact_setup(cracks)
         except GeometryError as exc:
-            raise _Stop(f"the grown geometry could not be meshed: {exc}")
+            raise Stop(f"the grown geometry could not be meshed: {exc}")
         new = ContactModel(st.bodies, st.pairs, st.rigid)
         x_new, how = transfer_state(m, new, x)
         result.friction_transfer = ", ".join(f"{k}: anchors {v}" for k, v in how.items())
@@ -730,7 +677,7 @@ def grow_contact(problem: Any, *, out: str | Path | None = None, progress: Calla
                 t_eq = t_try
                 break
         if not ok:
-            raise _Stop(f"equilibrium could not be restored after an insertion at t = {t:.6g}: {why}")
+            raise Stop(f"equilibrium could not be restored after an insertion at t = {t:.6g}: {why}")
         old_state = stepper.state
         stepper.restart(new, x_a, t_eq)  # evaluates the contact points of x_a
         stepper.r_new = stepper.state["r_int"]
@@ -758,7 +705,15 @@ def grow_contact(problem: Any, *, out: str | Path | None = None, progress: Calla
     e0.update(U_S=e0["U_el"] - stepper.U0)
     row("start", model, x, 0.0, e0)
     t, dt, easy = 0.0, dt0, 0
-    try:
+
+    def on_error() -> None:
+        result.insertions, result.steps, result.cutbacks = (counters["insertions"], counters["steps"],
+                                                            counters["cutbacks"])
+        result.wall_time = time.perf_counter() - t_start
+        result.paths = [c.path for c in cracks]
+        _finish(writer, result, stepper.model)
+
+    with recording(result, lambda: f"row {counters['row']}", on_error):
         while t < t_end - 1e-12 * t_end:
             t_new = min(t_end, t + dt)
             if t_end - t_new < 1e-9 * dt0:
@@ -769,7 +724,7 @@ def grow_contact(problem: Any, *, out: str | Path | None = None, progress: Calla
                 counters["cutbacks"] += 1
                 dt, easy = 0.5 * (t_new - t), 0
                 if dt < dt_min:
-                    raise _Stop(f"step to t={t_new:.6g} failed ({why}); increment below dt_min={dt_min:.3g}")
+                    raise Stop(f"step to t={t_new:.6g} failed ({why}); increment below dt_min={dt_min:.3g}")
                 continue
             # event control: first touch, stick-slip transitions, damage onset at the leading point
             forces = {pr.name: pr.forces() for pr in model.pairs}
@@ -806,27 +761,14 @@ def grow_contact(problem: Any, *, out: str | Path | None = None, progress: Calla
                 if critical(model) < 1.0:
                     break
                 if counters["insertions"] >= max_insert:
-                    raise _Stop(f"maximum number of insertions reached ({max_insert})")
+                    raise Stop(f"maximum number of insertions reached ({max_insert})")
                 model, x, t, _ = insert(model, x, t)
                 if progress is not None:
                     progress(counters["insertions"], max_insert,
                              f"insertion {counters['insertions']} at t={t:.4g}: theta={last_theta[criterion]:.4g} rad")
             else:
-                raise _Stop(f"{max_insertions_per_load} insertions at one t: unstable growth")
+                raise Stop(f"{max_insertions_per_load} insertions at one t: unstable growth")
         result.stop_reason = "end of schedule"
-    except _Stop as stop:
-        result.stop_reason = stop.reason
-    except BaseException as exc:  # an error or Ctrl-C: keep the rows done, say why and where in summary.json
-        from ..io.runfiles import stop_reason
-
-        result.stop_reason = stop_reason(exc, f"row {counters['row']}")
-        result.insertions, result.steps, result.cutbacks = (counters["insertions"], counters["steps"],
-                                                            counters["cutbacks"])
-        result.wall_time = time.perf_counter() - t_start
-        result.paths = [c.path for c in cracks]
-        if writer is not None:
-            writer.finish(result, stepper.model, plots)
-        raise
     result.paths = [c.path for c in cracks]
     result.model, result.x = stepper.model, stepper.state["x"]
     result.insertions, result.steps, result.cutbacks = counters["insertions"], counters["steps"], counters["cutbacks"]
@@ -836,73 +778,50 @@ def grow_contact(problem: Any, *, out: str | Path | None = None, progress: Calla
             result.extra.update(problem.contact_summary(result))
         except Exception as exc:  # the problem's figures are extras: keep the run
             result.notes.append(f"contact_summary failed: {exc}")
-    if writer is not None:
-        result.out = str(writer.out)
-        writer.finish(result, stepper.model, plots)
+    result.out = None if writer.out is None else str(writer.out)
+    _finish(writer, result, stepper.model)
     return result
 
 
-class _Writer:
-    """history.csv (written as rows come), summary.json, path.csv, path.png, force_penetration.png."""
-
-    def __init__(self, out: str | Path):
-        self.out = Path(out)
-        self.out.mkdir(parents=True, exist_ok=True)
-        self._f = None
-        self._w = None
-
-    def row(self, r: dict) -> None:
-        from ..io.writer import _fmt
-
-        if self._w is None:
-            self._f = open(self.out / "history.csv", "w", newline="")
-            self._w = csv.DictWriter(self._f, fieldnames=list(r), extrasaction="ignore")
-            self._w.writeheader()
-        self._w.writerow({k: _fmt(v) for k, v in r.items()})
-        self._f.flush()
-
-    def finish(self, result: ContactGrowthResult, model: ContactModel | None, plots: bool) -> None:
-        from ..io.writer import path_title, plot_path, write_path
-        from ..io.runfiles import write_summary
-
-        if self._f is not None:
-            self._f.close()
-        if result.paths:
-            write_path(self.out / "path.csv", result.paths)
-        summary = write_summary(self.out, result.summary())
-        if not plots or not result.history:
-            return
-        try:
-            import matplotlib
-
-            matplotlib.use("Agg")
-            import matplotlib.pyplot as plt
-
-            mesh = None
-            if model is not None:
-                body = next((b for b in model.mb.bodies if b.interfaces), None)
-                mesh = None if body is None else body.skmesh
-            plot_path(self.out / "path.png", mesh, result.paths,
-                      path_title(result.problem, "path", getattr(result, "criterion", None)))
-            F = result.column("force")
-            if np.isfinite(F).any():
-                d = result.column("displacement")
-                ins = np.array([r["event"] == "insertion" for r in result.history])
-                fig, ax = plt.subplots(figsize=(6, 4.5))
-                ax.plot(d, F, "-", lw=1.2, label="force")
-                ax.plot(d[ins], F[ins], "rx", ms=4, label="insertion")
-                ax.set_xlabel("penetration")
-                ax.set_ylabel("force")
-                ax.set_title(f"{result.problem}: force vs penetration")
-                ax.legend(fontsize=8)
-                fig.tight_layout()
-                fig.savefig(self.out / "force_penetration.png", dpi=150)
-                plt.close(fig)
-        except Exception as exc:  # plots are a convenience: never lose the run for them
-            write_summary(self.out, {**summary, "plot_error": str(exc)})
+def _finish(writer: RunWriter, result: ContactGrowthResult, model: ContactModel | None) -> None:
+    """path.csv, summary.json, path.png and force_penetration.png of a contact-growth run (on every stop)."""
+    if result.paths:
+        writer.path(result.paths)
+    if result.history:
+        writer.plot("contact-growth", lambda folder: plot_contact_growth(folder, result, model))
+    writer.finish(result.summary())
 
 
-@register_analysis("contact-growth")
+def plot_contact_growth(out: Path, result: ContactGrowthResult, model: ContactModel | None) -> None:
+    """``path.png`` over the growing body's mesh; ``force_penetration.png`` when the problem has a force measure."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    mesh = None
+    if model is not None:
+        body = next((b for b in model.mb.bodies if b.interfaces), None)
+        mesh = None if body is None else body.skmesh
+    plot_path(out / "path.png", mesh, result.paths, path_title(result.problem, "path", result.criterion))
+    F = result.column("force")
+    if np.isfinite(F).any():
+        d = result.column("displacement")
+        ins = np.array([r["event"] == "insertion" for r in result.history])
+        fig, ax = plt.subplots(figsize=(6, 4.5))
+        ax.plot(d, F, "-", lw=1.2, label="force")
+        ax.plot(d[ins], F[ins], "rx", ms=4, label="insertion")
+        save_xy_plot(fig, ax, out / "force_penetration.png", "penetration", "force",
+                     f"{result.problem}: force vs penetration")
+
+
 def contact_growth_analysis(problem: Any, *, out: Any = None, progress: Callable | None = None, **options: Any):
     """``crackkit run`` entry point of problems with ``analysis = "contact-growth"``."""
     return grow_contact(problem, out=out, progress=progress, **options)
+
+
+class ContactGrowthAnalysis(Analysis):
+    """``analysis = "contact-growth"``: cohesive insertion in bodies in contact."""
+
+    name = "contact-growth"
+    run = staticmethod(contact_growth_analysis)

@@ -28,14 +28,19 @@ from typing import Callable
 
 import numpy as np
 
-from ..fracture.criteria.base import critical_load_factor
+from ..fracture.criteria import critical_load_factor, make_criteria
+from ..fracture.increment import crack_increment
 from ..errors import GeometryError, ParameterError
-from ..fem.fields import FESampler, nodal_stress
+from ..fem.fields import nodal_stress, vertex_displacement
 from ..geometry import CrackPath
 from ..fracture.lefm import LinearSolution, solve_problem
-from ..io.runfiles import stop_reason
+from ..io.run_writer import RunWriter, von_mises
+from ..io.runfiles import check_out, summary_on_stop
+from ..io.writer import plot_run
 from ..fracture.tip import TipState
+from ..fracture.tipstate import tip_states
 from ..validate import boolean, integer, number
+from .base import Analysis, RunResult, Stop, recording
 
 
 @dataclass(frozen=True)
@@ -59,6 +64,21 @@ class GrowthOptions:
     min_fraction: float = 0.25
     growth_tolerance: float = 0.02
     elements_per_step: float = 6.0
+
+    @classmethod
+    def from_run(cls, *, criterion: str | None = None, criteria=(), criterion_parameters: dict | None = None,
+                 steps: int | None = None, **options) -> "GrowthOptions":
+        """The options of a run (keywords of :func:`crackkit.api.run`), checked.
+
+        ``criterion`` defaults to ``mts``, ``steps`` to 10; an option that is
+        not a field raises :class:`TypeError` naming it.
+        """
+        unknown = sorted(set(options) - set(cls.__dataclass_fields__))
+        if unknown:
+            raise TypeError(f"a LEFM growth run got unexpected options: {unknown}")
+        return cls(criterion=criterion or "mts", criteria=tuple(criteria or ()),
+                   criterion_parameters=dict(criterion_parameters or {}), steps=10 if steps is None else steps,
+                   **options).checked()
 
     def checked(self) -> "GrowthOptions":
         from ..registry import installed_components as components
@@ -86,18 +106,13 @@ def _bad(key, value, allowed):
 
 
 @dataclass
-class GrowthResult:
+class GrowthResult(RunResult):
     """What a growth run produced (also written to files when ``out`` was given)."""
 
-    problem: str
-    parameters: dict
+    analysis = "lefm-growth"
+
     options: GrowthOptions
-    history: list = field(default_factory=list)
-    paths: list = field(default_factory=list)
-    stop_reason: str = ""
-    wall_time: float = 0.0
     dofs: int = 0
-    out: str | None = None
     last_solution: LinearSolution | None = None
     #: the crack increment actually used (a length: the default, or ``da`` times the size if relative)
     da: float | None = None
@@ -109,70 +124,62 @@ class GrowthResult:
 
     def summary(self) -> dict:
         """``summary.json``: ``steps`` counts growth steps (extensions), ``states`` the solved configurations."""
-        from .._version import __version__
-
+        base = super().summary()
         return {"problem": self.problem, "parameters": self.parameters, "criterion": self.options.criterion,
                 "criteria": list(self.options.criteria), "steps": max(self.states - 1, 0), "states": self.states,
                 "stop_reason": self.stop_reason, "wall_time": self.wall_time,
-                "dofs": self.dofs, "crackkit_version": __version__,
+                "dofs": self.dofs, "crackkit_version": base["crackkit_version"],
                 "da": self.da if self.da is not None else self.options.da,
                 "corrector": self.options.corrector, "adaptive": self.options.adaptive,
                 "final_length": [c.length for c in self.paths]}
 
 
-def tip_states(sol: LinearSolution, with_fields: bool = True) -> list[TipState]:
-    """Tip states of every tip of a solved configuration."""
-    stress = nodal_stress(sol.basis, sol.u, sol.material, getattr(sol, "pressure", None)) if with_fields else None
-    out = []
-    for tip, k in zip(sol.cmesh.tips, sol.sifs):
-        sampler = FESampler(sol.cmesh.mesh, stress, tip.position, tip.direction) if with_fields else None
-        out.append(TipState(float(k.K_I), float(k.K_II), sol.material, float(k.J),
-                            (float(tip.position[0]), float(tip.position[1])), float(tip.direction), sampler))
-    return out
+def lefm_fields(sol: LinearSolution) -> tuple:
+    """``(points, cells, point_data)`` of a solved configuration for :meth:`RunWriter.field_step`."""
+    mesh = sol.cmesh.mesh
+    u = vertex_displacement(sol.basis, sol.u)
+    s = nodal_stress(sol.basis, sol.u, sol.material, getattr(sol, "pressure", None))
+    return mesh.p.T, [("triangle", mesh.t.T)], {"displacement": u.T, "stress_xx": s[0], "stress_yy": s[1],
+                                                "stress_xy": s[2], "von_mises": von_mises(s, sol.material)}
 
 
-class _Stop(Exception):
-    def __init__(self, reason: str):
-        self.reason = reason
+def _finish(writer: RunWriter, result: GrowthResult) -> None:
+    """path.csv, summary.json and the plots of a growth run (on every stop)."""
+    if result.paths:
+        writer.path(result.paths)
+    if result.history:
+        sol = result.last_solution
+        writer.plot("growth", lambda folder: plot_run(folder, result, sol))
+    writer.finish(result.summary())
 
 
-def grow(problem, options: GrowthOptions, *, writer=None, progress: Callable | None = None) -> GrowthResult:
+def grow(problem, options: GrowthOptions, *, writer: RunWriter | None = None,
+         progress: Callable | None = None) -> GrowthResult:
     """Run crack growth for ``problem``.
 
     Parameters
     ----------
     problem : Problem
     options : GrowthOptions
-    writer : optional
-        Receives each step as it happens (see :class:`crackkit.io.writer.RunWriter`).
+    writer : RunWriter, optional
+        Receives each step as it happens (:class:`crackkit.io.run_writer.RunWriter`).
     progress : callable, optional
         ``progress(step, total, message)``.
     """
-    from ..registry import installed_components as components
-
     opts = options.checked()
-    comps = components()
     params = dict(opts.criterion_parameters)
-    crits = {}
-    for name in opts.criteria:
-        cls = comps.criteria.get(name)
-        from ..registry import parameter_names
-
-        accepted = parameter_names(cls)
-        kw = {k: v for k, v in params.items() if accepted is None or k in accepted}
-        crits[name] = comps.criteria.create(name, **kw)
+    crits = make_criteria(opts.criteria, params)
     Gc = float(params.get("Gc", 1.0))
     size = problem.size
     cracks0 = list(problem.cracks())
-    if opts.da is None:  # default: a tenth of the shortest initial crack, at most 2% of the specimen size
-        da0 = min(0.02 * size, 0.1 * min((c.length for c in cracks0), default=size))
-    else:
-        da0 = opts.da * size if opts.da_relative else opts.da
+    # default: a tenth of the shortest initial crack, at most 2% of the specimen size
+    da0 = crack_increment(opts.da, relative=opts.da_relative, size=size, crack_lengths=[c.length for c in cracks0])
     base_controls = problem.mesh_controls()
     h_tip = min(base_controls.get("h_tip", da0), da0 / opts.elements_per_step)
     overrides = {"h_tip": h_tip}
     driver = crits[opts.criterion]
-    result = GrowthResult(problem.name, dict(problem.params), opts, da=float(da0))
+    result = GrowthResult(opts, problem=problem.name, parameters=dict(problem.params), da=float(da0))
+    writer = writer if writer is not None else RunWriter.open(None)
     cracks = cracks0
     if not cracks:
         raise ParameterError("problem", problem.name, "a problem with at least one crack")
@@ -187,12 +194,17 @@ def grow(problem, options: GrowthOptions, *, writer=None, progress: Callable | N
         return float(driver.kink_angle(tip))
 
     step = 0
-    try:
+
+    def on_error() -> None:
+        result.wall_time = time.perf_counter() - t_start
+        _finish(writer, result)
+
+    with recording(result, lambda: f"step {step}", on_error):
         while True:
             try:
                 sol = solve(cracks)
             except GeometryError as exc:
-                raise _Stop(f"the body separates or the geometry failed: {exc}")
+                raise Stop(f"the body separates or the geometry failed: {exc}")
             result.dofs = sol.dofs
             result.last_solution = sol
             tips = tip_states(sol)
@@ -217,18 +229,21 @@ def grow(problem, options: GrowthOptions, *, writer=None, progress: Callable | N
                     row["force"], row["displacement"] = lmin * F, lmin * d
             result.history.extend(rows)
             result.paths = list(cracks)
-            if writer is not None:
-                writer.step(step, rows, sol, cracks)
+            writer.rows(rows)
+            writer.path(cracks)
+            if writer.fields:
+                points, cells, data = lefm_fields(sol)
+                writer.field_step(step, points, cells, point_data=data)
             if progress is not None:
                 progress(step, opts.steps, f"a={cracks[0].length:.4g} K_I={tips[0].K_I:.4g} "
                          f"theta={rows[0]['theta_deg']:.2f} deg")
             # --- stop checks ---------------------------------------------------
             if step >= opts.steps:
-                raise _Stop(f"maximum number of steps reached ({opts.steps})")
+                raise Stop(f"maximum number of steps reached ({opts.steps})")
             if opts.max_length is not None and max(c.length for c in cracks) >= opts.max_length:
-                raise _Stop(f"maximum crack length reached ({opts.max_length:g})")
+                raise Stop(f"maximum crack length reached ({opts.max_length:g})")
             if not np.isfinite(lam).any():
-                raise _Stop("no growth: the criterion reports no critical tip (closed crack or zero load)")
+                raise Stop("no growth: the criterion reports no critical tip (closed crack or zero load)")
             lmin = float(np.min(lam))
             growing = [i for i in range(len(tips)) if lam[i] <= lmin * (1 + opts.growth_tolerance)]
             # --- extend --------------------------------------------------------
@@ -266,59 +281,54 @@ def grow(problem, options: GrowthOptions, *, writer=None, progress: Callable | N
                     pos, _ = c.tip(end)
                     if not domain.contains(pos[None])[0]:
                         name, _ = domain.nearest_boundary(pos)
-                        raise _Stop(f"the tip reached the boundary {name!r}")
+                        raise Stop(f"the tip reached the boundary {name!r}")
                     name, d = domain.nearest_boundary(pos)
                     if d < 1.5 * h_tip:
-                        raise _Stop(f"the tip reached the boundary {name!r}")
+                        raise Stop(f"the tip reached the boundary {name!r}")
                     for cj, other in enumerate(new):
                         pts = other.points
                         if cj == ci:
                             pts = pts[:-2] if end == -1 else pts[2:]
                         if len(pts) and np.min(np.linalg.norm(pts - pos, axis=1)) < 1.5 * h_tip:
-                            raise _Stop("the crack met another crack")
+                            raise Stop("the crack met another crack")
             cracks = new
             step += 1
-    except _Stop as stop:
-        result.stop_reason = stop.reason
-    except BaseException as exc:  # an error or Ctrl-C: keep the steps done, say why and where in summary.json
-        result.stop_reason = stop_reason(exc, f"step {step}")
-        result.wall_time = time.perf_counter() - t_start
-        if writer is not None:
-            writer.finish(result)
-        raise
     result.paths = list(cracks) if not result.paths else result.paths
     result.wall_time = time.perf_counter() - t_start
-    if writer is not None:
-        writer.finish(result)
+    _finish(writer, result)
     return result
 
 
-def run_lefm_growth(problem, *, criterion: str | None = None, criteria=(), criterion_parameters: dict | None = None,
-                    da: float | None = None, da_relative: bool = False, adaptive: bool = False,
-                    corrector: bool = False, steps: int | None = None, max_length: float | None = None,
-                    solver: str = "auto", sif_method: str = "interaction", sif_radius: float | None = None,
-                    out=None, overwrite: bool = False, fields: bool = True, plots: bool = True,
-                    progress: Callable | None = None) -> GrowthResult:
+def run_lefm_growth(problem, *, out=None, overwrite: bool | None = False, plots: bool = True,
+                    progress: Callable | None = None, **options) -> GrowthResult:
     """The ``lefm-growth`` analysis: :func:`grow` with its options checked and its files written to ``out``.
 
-    ``criterion`` defaults to ``mts`` and ``steps`` to 10 growth steps. ``out``
-    is checked before any work (:func:`crackkit.io.runfiles.check_out`); a run that
-    stops part-way writes ``summary.json`` saying where and why
-    (:func:`crackkit.io.runfiles.summary_on_stop`). See :func:`crackkit.api.run`.
+    ``options`` are those of :meth:`GrowthOptions.from_run` (``criterion``
+    defaults to ``mts``, ``steps`` to 10 growth steps). ``out`` is checked
+    before any work (:func:`crackkit.io.runfiles.check_out`; ``overwrite=None``:
+    the caller checked it); a run that stops part-way writes ``summary.json``
+    saying where and why (:func:`crackkit.io.runfiles.summary_on_stop`). See
+    :func:`crackkit.api.run`.
     """
-    from ..io.writer import RunWriter
-    from ..io.runfiles import check_out, summary_on_stop
-
-    opts = GrowthOptions(criterion=criterion or "mts", criteria=tuple(criteria or ()),
-                         criterion_parameters=dict(criterion_parameters or {}),
-                         da=da, da_relative=da_relative, adaptive=adaptive, corrector=corrector,
-                         steps=10 if steps is None else steps,
-                         max_length=max_length, solver=solver, sif_method=sif_method, sif_radius=sif_radius,
-                         fields=fields).checked()
-    if out is not None:
+    opts = GrowthOptions.from_run(**options)
+    if out is not None and overwrite is not None:
         check_out(out, overwrite=boolean("overwrite", overwrite))
     with summary_on_stop(out, problem):
-        writer = RunWriter(out, fields=fields, plots=plots) if out is not None else None
-        res = grow(problem, opts, writer=writer, progress=progress)
+        res = grow(problem, opts, writer=RunWriter.open(out, fields=opts.fields, plots=plots), progress=progress)
     res.out = None if out is None else str(out)
     return res
+
+
+class LefmGrowthAnalysis(Analysis):
+    """``analysis = "lefm-growth"`` (the default): quasi-static LEFM growth with remeshing."""
+
+    name = "lefm-growth"
+
+    def check(self, **options) -> None:
+        """Validate the run options before the output folder is touched (:meth:`GrowthOptions.from_run`)."""
+        GrowthOptions.from_run(**{k: v for k, v in options.items() if k not in ("plots", "overwrite")})
+
+    def run(self, problem, *, out=None, progress: Callable | None = None, overwrite: bool | None = None,
+            **options) -> GrowthResult:
+        """:func:`run_lefm_growth` (``out`` checked by the caller unless ``overwrite`` is given)."""
+        return run_lefm_growth(problem, out=out, progress=progress, overwrite=overwrite, **options)

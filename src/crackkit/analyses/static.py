@@ -18,19 +18,18 @@ stress; not with ``fields=False``).
 """
 from __future__ import annotations
 
-import json
 import time
 from dataclasses import dataclass, field
-from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from .base import register_analysis
-from ..io.jsonio import dump_json
+from .base import Analysis, RunResult
+from ..fem.conditions import apply_boundary_conditions
+from ..io.run_writer import RunWriter
 from ..validate import boolean, integer
 
-__all__ = ["StaticResult", "static_analysis", "solve_static"]
+__all__ = ["StaticResult", "StaticAnalysis", "static_analysis", "solve_static"]
 
 #: Run options of ``crackkit run`` that a static solve has no use for.
 _GROWTH_OPTIONS = ("criterion", "criteria", "criterion_parameters", "da", "da_relative", "adaptive",
@@ -38,22 +37,20 @@ _GROWTH_OPTIONS = ("criterion", "criteria", "criterion_parameters", "da", "da_re
 
 
 @dataclass
-class StaticResult:
+class StaticResult(RunResult):
     """Outcome of a static analysis: the solved model and the summary."""
 
-    problem: str
-    parameters: dict
+    analysis = "static"
+
     model: Any
     result: Any
     info: dict = field(default_factory=dict)
-    out: str | None = None
 
     def summary(self) -> dict:
         """JSON-able summary (also written to ``summary.json``)."""
-        from .._version import __version__
-
-        return {"problem": self.problem, "analysis": "static", "parameters": dict(self.parameters),
-                **self.info, "crackkit_version": __version__}
+        base = super().summary()
+        return {"problem": self.problem, "analysis": self.analysis, "parameters": dict(self.parameters),
+                **self.info, "crackkit_version": base["crackkit_version"]}
 
 
 def _mesh_of(problem):
@@ -79,7 +76,6 @@ def solve_static(problem, *, steps: int | None = None):
     -------
     (ContinuumModel, ContinuumResult, mesh, points)
     """
-    from ..fracture.lefm import apply_boundary_conditions
     from ..continuum.model import ContinuumModel
     from ..continuum.newton import solve
 
@@ -112,10 +108,8 @@ def cell_stress(model, x: np.ndarray) -> np.ndarray:
     return np.array([s[0, 0], s[1, 1], 0.5 * (s[0, 1] + s[1, 0])])
 
 
-def write_field(path: Path, model, res, mesh) -> None:
-    """VTU of the vertex displacement (+ pressure) and the element-mean Cauchy stress."""
-    import meshio
-
+def write_field(writer: RunWriter, model, res, mesh) -> None:
+    """``field.vtu``: the vertex displacement (+ pressure) and the element-mean Cauchy stress."""
     nodes = model.basis.nodal_dofs[0]
     u = res.u
     disp = np.c_[u[2 * nodes], u[2 * nodes + 1], np.zeros(nodes.size)]
@@ -124,11 +118,9 @@ def write_field(path: Path, model, res, mesh) -> None:
         point_data["pressure"] = np.asarray(res.p)[model.basis_p.nodal_dofs[0]]
     s = cell_stress(model, res.x)
     cell_data = {"stress_xx": [s[0]], "stress_yy": [s[1]], "stress_xy": [s[2]]}
-    pts = np.c_[mesh.p.T, np.zeros(mesh.p.shape[1])]
-    meshio.write(path, meshio.Mesh(pts, [("triangle", mesh.t.T)], point_data=point_data, cell_data=cell_data))
+    writer.field_file("field.vtu", mesh.p.T, [("triangle", mesh.t.T)], point_data=point_data, cell_data=cell_data)
 
 
-@register_analysis("static")
 def static_analysis(problem, *, out=None, progress=None, fields: bool = True, steps: int | None = None,
                     solver: str | None = None, **options) -> StaticResult:
     """One continuum solve of ``problem``; writes ``summary.json`` (+ ``field.vtu``) into ``out``.
@@ -182,20 +174,26 @@ def static_analysis(problem, *, out=None, progress=None, fields: bool = True, st
         info.update(problem.static_summary(res))
     if ignored:
         info["ignored_options"] = ignored
+    writer = RunWriter.open(out, fields=fields)
     files = []
+    if writer.fields:
+        write_field(writer, model, res, mesh)
+        files.append("field.vtu")
     if out is not None:
-        folder = Path(out)
-        folder.mkdir(parents=True, exist_ok=True)
-        if fields:
-            write_field(folder / "field.vtu", model, res, mesh)
-            files.append("field.vtu")
         files.append("summary.json")
     info["files"] = files
     info["wall_time"] = time.perf_counter() - t0
-    sr = StaticResult(problem=problem.name, parameters=dict(problem.params), model=model, result=res,
-                      info=info, out=None if out is None else str(out))
-    if out is not None:
-        (Path(out) / "summary.json").write_text(dump_json({**sr.summary(), "out": str(out)}))
+    sr = StaticResult(model=model, result=res, info=info, problem=problem.name, parameters=dict(problem.params),
+                      stop_reason=info["stop_reason"], wall_time=info["wall_time"],
+                      out=None if out is None else str(out))
+    writer.finish(sr.summary())
     if progress:
         progress(1, 1, "done")
     return sr
+
+
+class StaticAnalysis(Analysis):
+    """``analysis = "static"``: one (nonlinear) continuum solve."""
+
+    name = "static"
+    run = staticmethod(static_analysis)

@@ -10,7 +10,9 @@ import datetime as _dt
 from pathlib import Path
 from typing import Any, Sequence
 
+from ..analyses.base import analysis_for
 from ..errors import ParameterError
+from ..io.runfiles import check_out, summary_on_stop
 from ..analyses.lefm_growth import GrowthOptions, GrowthResult, grow, run_lefm_growth  # noqa: F401  (public names)
 from ..validate import boolean
 
@@ -61,24 +63,25 @@ def default_out(problem_name: str) -> Path:
 
 
 def run(problem: str | Any, *, criterion: str | None = None, criteria: Sequence[str] = (), parameters: dict | None = None,
-        criterion_parameters: dict | None = None, da: float | None = None, da_relative: bool = False,
-        adaptive: bool = False, corrector: bool = False, steps: int | None = None, max_length: float | None = None,
-        solver: str = "auto", sif_method: str = "interaction", sif_radius: float | None = None,
-        out: str | Path | None = None, overwrite: bool = False, fields: bool = True, plots: bool = True,
-        progress=None, **options: Any) -> GrowthResult | Any:
+        criterion_parameters: dict | None = None, da: float | None = None, da_relative: bool | None = None,
+        adaptive: bool | None = None, corrector: bool | None = None, steps: int | None = None,
+        max_length: float | None = None, solver: str = "auto", sif_method: str | None = None,
+        sif_radius: float | None = None, out: str | Path | None = None, overwrite: bool = False,
+        fields: bool = True, plots: bool = True, progress=None, **options: Any) -> GrowthResult | Any:
     """Run ``problem``: grow its crack(s) (LEFM), or run the problem's own analysis.
 
     ``criterion`` defaults to the analysis's own (``mts`` for LEFM growth,
     ``msed`` for cohesive insertion), ``steps`` to 10 growth steps (LEFM) or
     the problem's own count.
 
-    Problems of ``analysis = "lefm-growth"`` (the default) return a
-    :class:`GrowthResult`. Others (``"cohesive"``, ``"contact"``,
-    ``"static"``, or a plug-in's) are handed to that analysis with the
-    options given here (``criterion``, ``criteria``, ``criterion_parameters``,
-    ``da``, ``solver``, ``sif_radius``, ``fields``, ``plots``; ``steps`` only
-    when given explicitly, and any further ``**options`` of that analysis),
-    and return its result (``summary()``, ``history``, ``paths``).
+    The problem's ``analysis`` (``"lefm-growth"``, the default, returns a
+    :class:`GrowthResult`; ``"cohesive"``, ``"contact"``, ``"static"``,
+    ``"contact-growth"``, or a plug-in's, see ``crackkit plugins``) is looked up
+    in the registry of analyses and handed the problem with the options given
+    here (those left at None or empty are not passed: the analysis's own
+    defaults hold; any further ``**options`` of that analysis too); it returns
+    its result (a :class:`crackkit.analyses.base.RunResult`: ``summary()``,
+    ``history``, ``paths``). An unknown analysis name lists the registered ones.
 
     With ``out`` the run's files are written there (``history.csv``,
     ``path.csv``, ``summary.json``, ``fields/``, PNG plots). ``out`` is
@@ -90,28 +93,18 @@ def run(problem: str | Any, *, criterion: str | None = None, criteria: Sequence[
     (``"interrupted"``, or the error on one line) and ``last_step``, and the
     plots of what it has, then raises.
     """
-    from ..io.runfiles import check_out, summary_on_stop
-
     prob = make_problem(problem, parameters)
-    kind = getattr(prob, "analysis", "lefm-growth")
-    if kind != "lefm-growth":
-        if out is not None:
-            check_out(out, overwrite=boolean("overwrite", overwrite))
-        from ..analyses.base import get_analysis
-
-        explicit = {"criteria": tuple(criteria) or None, "criterion_parameters": criterion_parameters, "da": da,
-                    "solver": solver, "sif_radius": sif_radius, "fields": fields, "plots": plots,
-                    "criterion": criterion, "steps": steps}
-        kw = {k: v for k, v in {**explicit, **options}.items() if v is not None}
-        with summary_on_stop(out, prob):
-            res = get_analysis(kind)(prob, out=out, progress=progress, **kw)
-        return res
-    if options:
-        raise TypeError(f"run() got unexpected options for a LEFM growth run: {sorted(options)}")
-    return run_lefm_growth(prob, criterion=criterion, criteria=criteria, criterion_parameters=criterion_parameters,
-                           da=da, da_relative=da_relative, adaptive=adaptive, corrector=corrector, steps=steps,
-                           max_length=max_length, solver=solver, sif_method=sif_method, sif_radius=sif_radius,
-                           out=out, overwrite=overwrite, fields=fields, plots=plots, progress=progress)
+    analysis = analysis_for(getattr(prob, "analysis", "lefm-growth"))
+    given = {"criterion": criterion, "criteria": tuple(criteria) or None, "criterion_parameters": criterion_parameters,
+             "da": da, "da_relative": da_relative, "adaptive": adaptive, "corrector": corrector, "steps": steps,
+             "max_length": max_length, "solver": solver, "sif_method": sif_method, "sif_radius": sif_radius,
+             "fields": fields, "plots": plots}
+    kw = {k: v for k, v in {**given, **options}.items() if v is not None}
+    analysis.check(**kw)
+    if out is not None:
+        check_out(out, overwrite=boolean("overwrite", overwrite))
+    with summary_on_stop(out, prob):
+        return analysis.run(prob, out=out, progress=progress, **kw)
 
 
 def _run_one(kwargs: dict) -> dict:

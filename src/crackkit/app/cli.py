@@ -14,6 +14,7 @@ from .api import build_problem
 from ..errors import CrackkitError
 from ..io.jsonio import dump_json
 from ..io.jsonio import jsonable as _jsonable  # noqa: F401  (the old name, for plug-ins)
+from ..plugin.manager import KINDS
 
 
 #: What ``crackkit --help`` says (plain text: the module docstring is reST).
@@ -34,7 +35,7 @@ def _components():
 def cmd_plugins(args) -> int:
     comps = _components()
     data = {kind: [{"name": e.name, "source": e.source} for e in comps.kind(kind)]
-            for kind in ("criteria", "cohesive_laws", "materials", "problems")}
+            for kind in KINDS}
     if args.json:
         print(dump_json(data))
     else:

@@ -12,7 +12,7 @@ from typing import Any, Callable, Iterable, Iterator
 
 def map_jobs(fn: Callable, jobs: Iterable, *, workers: int | None = None, scheduler: str = "process",
              address: str | None = None) -> list:
-    """``[fn(job) for job in jobs]``, in parallel, order kept.
+    """``[fn(job) for job in jobs]``, in parallel, order kept (:func:`iter_jobs`, collected).
 
     Parameters
     ----------
@@ -22,35 +22,19 @@ def map_jobs(fn: Callable, jobs: Iterable, *, workers: int | None = None, schedu
         (a local cluster when ``address`` is None); ``serial``: in this process.
     """
     jobs = list(jobs)
-    if scheduler == "serial" or len(jobs) <= 1 or workers == 1:
-        return [fn(j) for j in jobs]
-    if scheduler == "dask":
-        try:
-            from distributed import Client
-        except ImportError:
-            from ..errors import ParameterError
-
-            raise ParameterError("scheduler", "dask", "installed Dask: pip install 'crackkit[dask]'") from None
-
-        with Client(address) if address else Client(processes=True, n_workers=workers or os.cpu_count()) as client:
-            futures = client.map(fn, jobs, pure=False)
-            return client.gather(futures)
-    if scheduler != "process":
-        from ..errors import ParameterError
-
-        raise ParameterError("scheduler", scheduler, "process, dask or serial")
-    n = min(len(jobs), workers or os.cpu_count() or 1)
-    with ProcessPoolExecutor(max_workers=n, mp_context=mp.get_context("spawn")) as ex:
-        try:
-            return list(ex.map(fn, jobs))
-        except BaseException:  # Ctrl-C: do not start the jobs still queued
-            ex.shutdown(wait=True, cancel_futures=True)
-            raise
+    results: list = [None] * len(jobs)
+    for i, result in iter_jobs(fn, jobs, workers=workers, scheduler=scheduler, address=address):
+        results[i] = result
+    return results
 
 
 def iter_jobs(fn: Callable, jobs: Iterable, *, workers: int | None = None, scheduler: str = "process",
               address: str | None = None) -> Iterator[tuple[int, Any]]:
-    """Like :func:`map_jobs`, but yield ``(index, result)`` as each job finishes.
+    """Run ``fn`` on every job in parallel; yield ``(index, result)`` as each job finishes.
+
+    ``scheduler`` as in :func:`map_jobs`; ``workers`` caps the processes (default:
+    the number of cores). A Dask cluster is reached at ``address``, or started
+    locally (worker processes) when it is None.
 
     For long sweeps: the caller can write each result and report progress as
     it comes, so an interrupted sweep keeps what it has done. An exception in

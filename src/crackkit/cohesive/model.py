@@ -41,7 +41,10 @@ import skfem
 from ..errors import GeometryError, ParameterError
 from ..geometry import CrackPath
 from ..mesh import CrackMesh
+from ..fem.basis import displacement_basis
 from ..fem.bc import Displacement
+from ..fem.conditions import component_dofs, dirichlet, load_vector
+from ..fem.elasticity import stiffness
 from ..validate import number
 from .interface import CohesiveInterface, project_on_polyline
 
@@ -94,17 +97,8 @@ class CohesiveCrack:
 
 
 def where_dofs(basis: skfem.Basis, cmesh: CrackMesh, where: str, comp: int) -> np.ndarray:
-    """Global DOFs of component ``comp`` on a named boundary or at a named point (P1/P2)."""
-    mesh = cmesh.mesh
-    if where in cmesh.points:
-        return np.array([basis.nodal_dofs[comp, cmesh.points[where]]], dtype=np.int64)
-    if where in mesh.boundaries:
-        d = basis.get_dofs(mesh.boundaries[where])
-        key = f"u^{comp + 1}"
-        parts = [d.nodal.get(key, np.zeros(0, int)), d.facet.get(key, np.zeros(0, int))]
-        return np.unique(np.concatenate(parts).astype(np.int64))
-    known = sorted(set(mesh.boundaries) | set(cmesh.points))
-    raise ParameterError("boundary", where, "one of " + ", ".join(known))
+    """Global DOFs of component ``comp`` on a named boundary or at a named point (:func:`~crackkit.fem.conditions.component_dofs`)."""
+    return component_dofs(basis, cmesh.mesh, cmesh.points, where, comp)
 
 
 def crack_face_pairs(cmesh: CrackMesh, index: int, crack: CohesiveCrack | None = None
@@ -213,8 +207,6 @@ class CohesiveModel:
 
     def __init__(self, cmesh: CrackMesh, material: Any, law: Any, cracks: Sequence[CohesiveCrack], bcs: list,
                  *, thickness: float = 1.0, order: int = 2, quadrature: str = "lobatto", viscosity: float = 0.0):
-        from ..fracture.lefm import dirichlet, displacement_basis, load_vector, stiffness
-
         self.cmesh = cmesh
         self.material = material.linearized() if hasattr(material, "linearized") else material
         self.law = law

@@ -6,6 +6,8 @@ import math
 import numpy as np
 import skfem
 
+from ..materials.base import volumetric_modulus
+
 
 def nodal_stress(basis: skfem.Basis, u: np.ndarray, material, pressure: np.ndarray | None = None) -> np.ndarray:
     """Vertex stresses (sxx, syy, sxy), area-weighted averages of the adjacent elements.
@@ -19,8 +21,6 @@ def nodal_stress(basis: skfem.Basis, u: np.ndarray, material, pressure: np.ndarr
     eps = 0.5 * (g + np.swapaxes(g, 0, 1))
     sig = material.stress(eps)
     if pressure is not None:
-        from ..materials.base import volumetric_modulus
-
         pq = skfem.Basis(mesh, skfem.ElementTriP1(), quadrature=basis.quadrature).interpolate(pressure)
         corr = np.asarray(pq) - volumetric_modulus(material) * (eps[0, 0] + eps[1, 1])
         sig = sig.copy()

@@ -36,7 +36,7 @@ from . import williams
 from ..errors import ParameterError
 from ..geometry import sides_of_path  # noqa: F401  (also its old home)
 from ..mesh import CrackMesh, TipInfo
-from .tipfit import fit_williams
+from .tipfit import fit_williams, side_branch
 
 
 @dataclass(frozen=True)
@@ -128,7 +128,7 @@ def clearance(cmesh: CrackMesh, crack: int, end: int) -> Clearance:
     One rule for every tip domain: the interaction integral's and the
     Williams fit's default radius (:func:`default_radius`), the validity
     check (:func:`domain_validity`) and the cohesive fit's annulus
-    (:func:`crackkit.cohesive.insertion.fit_radii`) use it.
+    (:func:`crackkit.fracture.tipstate.fit_radii`) use it.
     """
     pos, direction = cmesh.cracks[crack].tip(end)
     pos = np.asarray(pos, float)
@@ -298,19 +298,9 @@ def interaction_integral(basis: skfem.Basis, u: np.ndarray, material, cmesh: Cra
     gql = np.einsum("ai,i...->a...", R, gq)
     xl = np.einsum("ai,i...->a...", R, x - x0[:, None, None])
     r = np.hypot(xl[0], xl[1])
-    th = np.arctan2(xl[1], xl[0])
     # keep theta continuous across a curved crack behind the tip
-    crack = cmesh.cracks[tip.crack]
-    behind = np.abs(th) > 0.5 * np.pi
-    if np.any(behind):
-        flat = x.reshape(2, -1).T[behind.ravel()]
-        side = sides_of_path(crack.points, flat)
-        if tip.end == 0:
-            side = -side
-        tb = th[behind]
-        tb = np.where((side > 0) & (tb < 0), tb + 2 * np.pi, tb)
-        tb = np.where((side < 0) & (tb > 0), tb - 2 * np.pi, tb)
-        th[behind] = tb
+    th = side_branch(np.arctan2(xl[1], xl[0]), lambda behind: x.reshape(2, -1).T[behind.ravel()],
+                     cmesh.cracks[tip.crack].points, tip.end)
     eps = 0.5 * (gl + np.swapaxes(gl, 0, 1))
     sig = material.stress(eps)
     if pressure is not None:

@@ -33,7 +33,7 @@ Choice of the defaults (measured, P2, ``tests/test_tip_fit.py`` and the
 figures in ``docs/cohesive.md``): orders ``n = -3 .. 7`` (both modes, 22
 unknowns) and, on a traction-free crack, ``r_in = 0.25 r_out`` with the
 interaction integral's default radius as ``r_out``. At a cohesive tip
-:func:`crackkit.cohesive.insertion.tip_state` with ``sif_method="fit"``
+:func:`crackkit.cohesive.insertion.cohesive_tip_state` with ``sif_method="fit"``
 puts ``r_in`` at 2 cohesive lengths (the loaded part of the faces behind the
 tip) and ``r_out`` at 4 ``r_in``.
 
@@ -48,6 +48,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import Any, Callable
 
 import numpy as np
 import skfem
@@ -55,7 +56,7 @@ import skfem
 from ..errors import ParameterError
 from ..geometry import sides_of_path
 
-__all__ = ["WilliamsFit", "series_displacement", "fit_williams", "DEFAULT_ORDERS"]
+__all__ = ["WilliamsFit", "series_displacement", "fit_williams", "side_branch", "DEFAULT_ORDERS"]
 
 DEFAULT_ORDERS: tuple[int, ...] = tuple(range(-3, 8))
 
@@ -139,6 +140,42 @@ def _dof_points(basis: skfem.Basis) -> tuple[np.ndarray, np.ndarray, np.ndarray,
     return np.concatenate(xs), np.concatenate(ys), np.concatenate(loc, axis=1), np.concatenate(own)
 
 
+def side_branch(theta: np.ndarray, points_behind: Callable[[np.ndarray], np.ndarray], path_points: Any,
+                end: int) -> np.ndarray:
+    """Tip-frame angles kept continuous across a (curved) crack behind the tip.
+
+    Points behind the tip (``|theta| > pi / 2``) get the branch of the side of
+    the path they lie on: ``theta`` in ``(0, 2 pi)`` on the left of the path
+    (as seen walking to the tip), in ``(-2 pi, 0)`` on its right, so that
+    ``theta = +-pi`` are the two faces even where the faces are not straight.
+    The rule of the interaction integral
+    (:func:`crackkit.fracture.sif.interaction_integral`) and of the Williams fit.
+
+    Parameters
+    ----------
+    theta : ndarray
+        Angles from ``arctan2`` in the tip frame (any shape; changed in place and returned).
+    points_behind : callable
+        ``points_behind(mask)``: the ``(k, 2)`` global points that tell the side of the
+        ``k`` angles selected by the boolean ``mask`` (of ``theta``'s shape), in the
+        order of ``theta[mask]``.
+    path_points : array_like, (m, 2)
+        The crack's polyline.
+    end : {-1, 0}
+        Which end of the polyline the tip is.
+    """
+    behind = np.abs(theta) > 0.5 * np.pi
+    if np.any(behind):
+        side = sides_of_path(np.asarray(path_points, float), points_behind(behind))
+        if end == 0:
+            side = -side
+        tb = theta[behind]
+        tb = np.where((side > 0) & (tb < 0), tb + 2 * np.pi, tb)
+        tb = np.where((side < 0) & (tb > 0), tb - 2 * np.pi, tb)
+        theta[behind] = tb
+    return theta
+
+
 def fit_williams(basis: skfem.Basis, u: np.ndarray, material, position, direction: float,
                  path_points: np.ndarray, *, r_in: float, r_out: float, end: int = -1,
                  orders: tuple[int, ...] = DEFAULT_ORDERS) -> WilliamsFit:
@@ -185,17 +222,9 @@ def fit_williams(basis: skfem.Basis, u: np.ndarray, material, position, directio
     keep = (rr >= r_in) & (rr <= r_out) & (rr > 1e-12 * r_out)
     dx_, dy_, loc, own, rr = dx_[keep], dy_[keep], loc[:, keep], own[keep], rr[keep]
     xl = R @ (loc - x0[:, None])
-    th = np.arctan2(xl[1], xl[0])
-    behind = np.abs(th) > 0.5 * np.pi
-    if np.any(behind):  # branch of theta from the side of the path of the point's element
-        cen = mesh.p[:, mesh.t[:, own[behind]]].mean(axis=1).T
-        side = sides_of_path(np.asarray(path_points, float), cen)
-        if end == 0:
-            side = -side
-        tb = th[behind]
-        tb = np.where((side > 0) & (tb < 0), tb + 2 * np.pi, tb)
-        tb = np.where((side < 0) & (tb > 0), tb - 2 * np.pi, tb)
-        th[behind] = tb
+    # branch of theta from the side of the path of the point's element
+    th = side_branch(np.arctan2(xl[1], xl[0]), lambda behind: mesh.p[:, mesh.t[:, own[behind]]].mean(axis=1).T,
+                     path_points, end)
     npts = rr.size
     if 2 * npts < 4 * len(orders):
         raise ParameterError("r_out", r_out, f"an annulus holding enough nodes ({npts} for {2 * len(orders)} "

@@ -1,119 +1,20 @@
-"""Files of a run: history.csv, path.csv, summary.json, VTU field series and PNG plots.
+"""Plots and path helpers of a run's files: ``path.png``, ``sif_angles.png``, ``force_displacement.png``.
 
-Rows are appended and flushed as each step ends, so a run that fails part-way
-keeps what it had written; ``summary.json`` then says where it stopped.
+The files themselves (history.csv, path.csv, the VTU series, summary.json) are
+written by the one writer, :class:`crackkit.io.run_writer.RunWriter` (also
+importable from here, as are :func:`write_path`); the analyses hand their plots
+to :meth:`~crackkit.io.run_writer.RunWriter.plot`.
 """
 from __future__ import annotations
 
-import csv
-import json
 from pathlib import Path
 
 import numpy as np
 
-from ..fem.fields import nodal_stress, vertex_displacement
 from .jsonio import jsonable
-
-
-class RunWriter:
-    """Writes a growth run's files into ``out``.
-
-    Parameters
-    ----------
-    out : str or Path
-        Output folder (created).
-    fields : bool
-        Write the displacement and stress fields of every step (VTU series).
-    plots : bool
-        Write PNG plots at the end.
-    """
-
-    def __init__(self, out, fields: bool = True, plots: bool = True):
-        self.out = Path(out)
-        self.out.mkdir(parents=True, exist_ok=True)
-        self.fields = fields
-        self.plots = plots
-        self._csv = None
-        self._writer = None
-        self._columns: list[str] | None = None
-        self._series: list[dict] = []
-        self.last = None
-
-    # -- per step -------------------------------------------------------------
-    def step(self, step: int, rows: list[dict], sol, cracks) -> None:
-        if self._writer is None:
-            self._columns = list(rows[0].keys())
-            self._csv = open(self.out / "history.csv", "w", newline="")
-            self._writer = csv.DictWriter(self._csv, fieldnames=self._columns, extrasaction="ignore")
-            self._writer.writeheader()
-        for r in rows:
-            self._writer.writerow({k: _fmt(r.get(k)) for k in self._columns})
-        self._csv.flush()
-        write_path(self.out / "path.csv", cracks)
-        if self.fields:
-            self._write_fields(step, sol)
-        self.last = (sol, cracks)
-
-    def _write_fields(self, step: int, sol) -> None:
-        import meshio
-
-        folder = self.out / "fields"
-        folder.mkdir(exist_ok=True)
-        mesh = sol.cmesh.mesh
-        u = vertex_displacement(sol.basis, sol.u)
-        s = nodal_stress(sol.basis, sol.u, sol.material, getattr(sol, "pressure", None))
-        pts = np.c_[mesh.p.T, np.zeros(mesh.p.shape[1])]
-        name = f"step_{step:04d}.vtu"
-        m = meshio.Mesh(pts, [("triangle", mesh.t.T)],
-                        point_data={"displacement": np.c_[u.T, np.zeros(u.shape[1])],
-                                    "stress_xx": s[0], "stress_yy": s[1], "stress_xy": s[2],
-                                    "von_mises": _von_mises(s, sol.material)})
-        meshio.write(folder / name, m)
-        self._series.append({"name": f"fields/{name}", "time": step})
-        (self.out / "fields.vtu.series").write_text(
-            json.dumps({"file-series-version": "1.0", "files": self._series}, indent=1))
-
-    # -- end ------------------------------------------------------------------
-    def finish(self, result) -> None:
-        if self._csv is not None:
-            self._csv.close()
-        if result.paths:
-            write_path(self.out / "path.csv", result.paths)
-        from .runfiles import write_summary
-
-        summary = write_summary(self.out, result.summary())
-        if self.plots and result.history:
-            try:
-                plot_run(self.out, result, self.last[0] if self.last else None)
-            except Exception as exc:  # plots are a convenience; never lose the run for them
-                write_summary(self.out, {**summary, "plot_error": str(exc)})
-
-
-def _von_mises(s, material) -> np.ndarray:
-    sxx, syy, sxy = s
-    szz = material.nu * (sxx + syy) if getattr(material, "plane", "strain") == "strain" else 0 * sxx
-    return np.sqrt(0.5 * ((sxx - syy) ** 2 + (syy - szz) ** 2 + (szz - sxx) ** 2) + 3 * sxy**2)
-
-
-def _fmt(v):
-    if isinstance(v, (float, np.floating)):
-        return repr(float(v))
-    return v
-
+from .run_writer import RunWriter, write_path  # noqa: F401  (the writer's old home)
 
 _jsonable = jsonable
-
-
-def write_path(path: Path, cracks) -> None:
-    """``path.csv``: crack, vertex index, x, y, and whether the vertex is a tip."""
-    with open(path, "w", newline="") as f:
-        w = csv.writer(f)
-        w.writerow(["crack", "index", "x", "y", "tip"])
-        for ci, c in enumerate(cracks):
-            n = len(c.points)
-            ends = {0 if e == 0 else n - 1 for e in c.tip_ends}
-            for k, (x, y) in enumerate(c.points):
-                w.writerow([ci, k, repr(float(x)), repr(float(y)), int(k in ends)])
 
 
 def path_title(problem: str, what: str, criterion: str | None = None) -> str:
@@ -140,6 +41,20 @@ def path_figsize(points: np.ndarray, base: float = 6.0) -> tuple[float, float]:
         return width, float(np.clip(width * r + 1.0, 2.5, base))
     height = float(np.clip(base / np.sqrt(1.0 / r), base, 14.0))
     return float(np.clip(height / r + 1.0, 2.5, base)), height
+
+
+def save_xy_plot(fig, ax, file: Path, xlabel: str, ylabel: str, title: str | None = None) -> None:
+    """Label the axes (and title), add the legend, save ``file`` at 150 dpi and close the figure."""
+    import matplotlib.pyplot as plt
+
+    ax.set_xlabel(xlabel)
+    ax.set_ylabel(ylabel)
+    if title is not None:
+        ax.set_title(title)
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(file, dpi=150)
+    plt.close(fig)
 
 
 def setup_path_axes(ax) -> None:

@@ -37,3 +37,12 @@ def crackkit_register_problems(registry) -> None:
 
     for cls in BUILTIN_PROBLEMS:
         registry.add(cls)
+
+
+@hookimpl
+def crackkit_register_analyses(registry) -> None:
+    from ..analyses import cohesive_growth, contact, contact_growth, lefm_growth, static
+
+    for cls in (lefm_growth.LefmGrowthAnalysis, cohesive_growth.CohesiveAnalysis, static.StaticAnalysis,
+                contact.ContactAnalysis, contact_growth.ContactGrowthAnalysis):
+        registry.add(cls)

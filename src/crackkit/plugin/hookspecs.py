@@ -1,6 +1,6 @@
 """The one hook specification module of crackkit.
 
-Every component kind has one registration hook. Built-in components register
+Every component kind (criteria, cohesive laws, materials, problems, analyses) has one registration hook. Built-in components register
 through exactly these hooks (see :mod:`crackkit.plugin.builtin`), just as third-party
 plug-ins do through the entry-point group ``crackkit``.
 
@@ -37,3 +37,9 @@ def crackkit_register_materials(registry) -> None:
 @hookspec
 def crackkit_register_problems(registry) -> None:
     """Register problems (see :mod:`crackkit.problems.base`)."""
+
+
+@hookspec
+def crackkit_register_analyses(registry) -> None:
+    """Register analyses (classes with ``name`` and ``run(problem, *, out, progress, **options)``,
+    see :mod:`crackkit.analyses.base`); a problem asks for one with ``analysis = "<name>"``."""

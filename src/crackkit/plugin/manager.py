@@ -30,6 +30,7 @@ KINDS: dict[str, str] = {
     "cohesive_laws": "crackkit_register_cohesive_laws",
     "materials": "crackkit_register_materials",
     "problems": "crackkit_register_problems",
+    "analyses": "crackkit_register_analyses",
 }
 
 
@@ -39,12 +40,13 @@ class PluginLoadWarning(UserWarning):
 
 @dataclass
 class Components:
-    """The four registries, filled by all registered plug-ins."""
+    """The registries of :data:`KINDS`, filled by all registered plug-ins."""
 
     criteria: Registry
     cohesive_laws: Registry
     materials: Registry
     problems: Registry
+    analyses: Registry
 
     def kind(self, kind: str) -> Registry:
         """Registry of ``kind`` (one of :data:`KINDS`)."""

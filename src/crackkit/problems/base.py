@@ -33,6 +33,7 @@ from typing import Any, Callable, Sequence
 from ..errors import ParameterError, did_you_mean
 from ..fem.bc import Displacement, PointForce, Traction  # noqa: F401  (public: problem authors import them here)
 from ..geometry import CrackPath, Domain
+from ..registry import constructor_parameters
 from ..validate import boolean, choice, integer, number
 
 # --- parameters ----------------------------------------------------------------
@@ -180,7 +181,7 @@ class Problem:
             raise ParameterError("material", mname,
                                  "a registered material, one of " + ", ".join(reg.names()) + hint)
         cls = reg.get(mname)
-        sig = _constructor_parameters(cls)  # None: takes **kwargs
+        sig = constructor_parameters(cls)  # None: takes **kwargs
         own = [k for k in self.parameters if k not in _SELECTION_KEYS]
         for key, value in extra.items():
             if sig is not None and key not in sig:
@@ -315,21 +316,6 @@ _SELECTION_KEYS = ("material", "large_deformation", "formulation")
 _NO_DEFAULT = inspect.Parameter.empty
 
 
-def _constructor_parameters(cls: type) -> dict[str, Any] | None:
-    """Keyword parameters of ``cls`` and their defaults (``_NO_DEFAULT`` if required), or None for ``**kw``."""
-    try:
-        sig = inspect.signature(cls)
-    except (TypeError, ValueError):
-        return None
-    out: dict[str, Any] = {}
-    for p in sig.parameters.values():
-        if p.kind is inspect.Parameter.VAR_KEYWORD:
-            return None
-        if p.kind in (inspect.Parameter.POSITIONAL_OR_KEYWORD, inspect.Parameter.KEYWORD_ONLY):
-            out[p.name] = p.default
-    return out
-
-
 def _coerce_material_value(key: str, value: Any, default: Any) -> Any:
     """Convert a command-line string to the kind of the constructor default (numbers if unknown)."""
     if not isinstance(value, str):
@@ -353,7 +339,7 @@ def _linear(material: Any) -> Any:
 
 
 def _build_material(cls: type, name: str, kwargs: dict[str, Any]) -> Any:
-    sig = _constructor_parameters(cls)
+    sig = constructor_parameters(cls)
     if sig is not None:
         for k, d in sig.items():
             if d is _NO_DEFAULT and k not in kwargs:

@@ -6,7 +6,8 @@
   tip, with the same closed-crack rule and mirrored so that its shear ahead
   of the tip is non-negative;
 * :func:`extremum_from_derivative` and :func:`extremum_from_values` locate
-  the *physical-branch* extremum of a function of the angle.
+  the *physical-branch* extremum of a function of the angle;
+* :func:`field_kink` is the field branch (``source="fields"``) of MTS and MSED.
 
 Canonical side
 --------------
@@ -36,7 +37,7 @@ from typing import Callable
 import numpy as np
 from scipy.optimize import brentq, minimize_scalar
 
-from ...errors import ParameterError
+from ...errors import ParameterError, SolverError
 from ..tip import TipState
 from ...validate import choice, number
 
@@ -289,6 +290,45 @@ def extremum_from_values(f: Func, kind: str, *, zoom: int = 3) -> float | None:
         half = 4.0 * (t[1] - t[0])
         t = np.linspace(-half, half, N_GRID)
     return None
+
+
+def field_kink(tip: TipState, r_c: float, quantity: str, kind: str, label: str) -> tuple[CircleField, float] | None:
+    """The field branch of a criterion: the physical-branch extremum of a sampled quantity at ``r = r_c``.
+
+    Parameters
+    ----------
+    tip : TipState
+    r_c : float
+        Sampling radius.
+    quantity : {"hoop", "sed"}
+        The :class:`CircleField` method to search (hoop stress, strain energy density).
+    kind : {"max", "min"}
+    label : str
+        What the criterion calls it, for the error (``"mts: the hoop stress"``).
+
+    Returns
+    -------
+    (CircleField, float) or None
+        The field and the extremum's angle on the canonical side (0 for a
+        symmetric field; the kink angle is ``field.sign * theta``), or ``None``
+        when the field is unloaded (kink 0, nothing drives the crack).
+
+    Raises
+    ------
+    SolverError
+        When the sampled quantity has no such extremum on the kink side.
+    """
+    field = CircleField(tip, r_c)
+    if field.unloaded:
+        return None
+    theta = 0.0
+    if field.sign != 0.0:
+        found = extremum_from_values(getattr(field, quantity), kind)
+        if found is None:
+            raise SolverError(f"{label} at r_c={r_c:g} has no local "
+                              f"{'maximum' if kind == 'max' else 'minimum'} on the kink side of the tip")
+        theta = found
+    return field, theta
 
 
 def _refine(f: Func, sgn: float, a: float, m: float, b: float) -> float:

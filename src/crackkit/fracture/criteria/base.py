@@ -79,3 +79,11 @@ def is_critical(criterion, tip: TipState, Gc: float = 1.0) -> bool:
     if callable(f):
         return bool(f(tip))
     return critical_load_factor(criterion, tip, Gc) <= 1.0
+
+
+def kink(criterion, tip: TipState) -> float:
+    """Kink angle (rad) of ``criterion`` at ``tip``; NaN if it cannot tell (the cohesive tips' record)."""
+    try:
+        return float(criterion.kink_angle(tip))
+    except Exception:
+        return math.nan

@@ -8,8 +8,8 @@ import numpy as np
 from ...errors import ParameterError, SolverError
 from ..tip import TipState
 from ...validate import number
-from ._search import (TINY_MIXITY, CircleField, canonical_k, contact_k,
-                      extremum_from_derivative, extremum_from_values, source_params)
+from ._search import (TINY_MIXITY, canonical_k, contact_k, extremum_from_derivative, field_kink,
+                      source_params)
 from .base import Criterion
 
 #: Largest Kolosov constant for which S(theta) has its physical minimum (nu >= 0).
@@ -176,15 +176,10 @@ class MinimumStrainEnergyDensity(Criterion):
             K_I, K_II = contact_k(tip.K_I, tip.K_II)
             theta = msed_angle(K_I, K_II, kappa)
             return theta, float(msed_density_factor(theta, K_I, K_II, kappa, mu))
-        field = CircleField(tip, self.r_c)
-        if field.unloaded:
+        found = field_kink(tip, self.r_c, "sed", "min", "msed: the strain energy density")
+        if found is None:
             return 0.0, 0.0
-        theta = 0.0
-        if field.sign != 0.0:
-            theta = extremum_from_values(field.sed, "min")
-            if theta is None:
-                raise SolverError(f"msed: the strain energy density at r_c={self.r_c:g} has "
-                                  "no local minimum on the kink side of the tip")
+        field, theta = found
         S = self.r_c * float(field.sed(np.array([theta]))[0]) * field.scale**2
         return field.sign * theta + 0.0, S
 

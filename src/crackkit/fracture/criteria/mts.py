@@ -5,9 +5,8 @@ import math
 
 import numpy as np
 
-from ...errors import SolverError
 from ..tip import TipState
-from ._search import CircleField, contact_k, extremum_from_values, source_params
+from ._search import contact_k, field_kink, source_params
 from .base import Criterion
 
 
@@ -126,15 +125,10 @@ class MaximumTangentialStress(Criterion):
             K_I, K_II = contact_k(tip.K_I, tip.K_II)
             theta = float(mts_angle(K_I, K_II))
             return theta, float(hoop_stress_factor(theta, K_I, K_II))
-        field = CircleField(tip, self.r_c)
-        if field.unloaded:
+        found = field_kink(tip, self.r_c, "hoop", "max", "mts: the hoop stress")
+        if found is None:
             return 0.0, 0.0
-        theta = 0.0
-        if field.sign != 0.0:
-            theta = extremum_from_values(field.hoop, "max")
-            if theta is None:
-                raise SolverError(f"mts: the hoop stress at r_c={self.r_c:g} has no local "
-                                  "maximum on the kink side of the tip")
+        field, theta = found
         hoop = float(field.hoop(np.array([theta]))[0]) * field.scale
         return field.sign * theta + 0.0, hoop * math.sqrt(2.0 * math.pi * self.r_c)
 
