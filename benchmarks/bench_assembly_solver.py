@@ -177,7 +177,7 @@ def _run_solver(case: str, n: int, repeat: int) -> dict:
     import numpy as np
     import scipy.sparse.linalg as spla
 
-    from crackkit.solvers import factorize
+    from crackkit.linalg import factorize
 
     A, b, N = _system(n)
     out: dict[str, Any] = {"dofs": int(N), "n": int(A.shape[0]), "nnz": int(A.nnz)}
@@ -348,7 +348,7 @@ def main(argv: list[str] | None = None) -> int:
 
     try:
         sys.path.insert(0, str(ROOT / "src"))
-        from crackkit.solvers import available_backends
+        from crackkit.linalg import available_backends
         backends = available_backends()
     except Exception:  # pragma: no cover
         backends = ["superlu"]

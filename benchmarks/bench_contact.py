@@ -38,7 +38,7 @@ class Timer:
     def install(self):
         import crackkit.contact.bodies as B
         import crackkit.contact.solver as S
-        import crackkit.solvers.linear as L
+        import crackkit.linalg as L
 
         self._orig = (B.MultiBody.assemble, S.assemble_pairs, L.factorize)
         timer = self
@@ -73,15 +73,20 @@ class Timer:
             timer.n["solve"] += 1
             return f
 
-        L.factorize = factorize
+        # every module that imported the name (crackkit.linalg, crackkit.nonlinear.factor, ...)
+        self._users = [m for name, m in list(sys.modules.items())
+                       if name.startswith("crackkit") and getattr(m, "factorize", None) is fac]
+        for m in self._users:
+            m.factorize = factorize
         return self
 
     def remove(self):
         import crackkit.contact.bodies as B
         import crackkit.contact.solver as S
-        import crackkit.solvers.linear as L
 
-        B.MultiBody.assemble, S.assemble_pairs, L.factorize = self._orig
+        B.MultiBody.assemble, S.assemble_pairs = self._orig[:2]
+        for m in self._users:
+            m.factorize = self._orig[2]
 
 
 def run_timed(model, **kw):
@@ -209,7 +214,7 @@ def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__)
     ap.add_argument("--fine", action="store_true", help="Hertz at h = a/20 as well (slower)")
     args = ap.parse_args(argv)
-    from crackkit.solvers.linear import available_backends
+    from crackkit.linalg import available_backends
 
     available_backends()  # load PARDISO once, outside the timings
     folder = HERE / "results"

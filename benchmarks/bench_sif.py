@@ -52,6 +52,15 @@ def _clock():
     return time.perf_counter(), time.process_time()
 
 
+def _linalg():
+    """The sparse-solver module: :mod:`crackkit.linalg`, or ``crackkit.solvers.linear`` in an older tree (``--src``)."""
+    try:
+        import crackkit.linalg as lin
+    except ImportError:
+        import crackkit.solvers.linear as lin
+    return lin
+
+
 def one_case(h: float, h_tip: float, save: str, split: int | None) -> dict:
     import resource
 
@@ -63,8 +72,9 @@ def one_case(h: float, h_tip: float, save: str, split: int | None) -> dict:
     except ImportError:  # an older tree (--src)
         import crackkit.fem.assembly as asm
     import crackkit.fracture.lefm as lefm
-    import crackkit.solvers.linear as lin
     from crackkit.problems import SENT
+
+    lin = _linalg()
 
     stages: dict[str, list[float]] = {}
     stage_of = {"build_mesh": "mesh", "displacement_basis": "assembly", "load_vector": "assembly",
@@ -135,8 +145,7 @@ def bare(A, upper: bool) -> dict:
     """PARDISO phase 12 + one phase 33 on ``A`` (wall and CPU seconds of those calls only)."""
     import numpy as np
 
-    import crackkit.solvers.linear as lin
-
+    lin = _linalg()
     rhs = np.random.default_rng(0).standard_normal(A.shape[0])
     w0, c0 = _clock()
     fac = lin.factorize(A, "pardiso", check=False, **({"upper": True} if upper else {}))
@@ -155,11 +164,10 @@ def bare(A, upper: bool) -> dict:
 def bare_cold(path: str, upper: bool) -> dict:
     import scipy.sparse as sp
 
-    import crackkit.solvers.linear as lin
-
+    lin = _linalg()
     A = sp.load_npz(path).tocsr()
     A.has_canonical_format  # noqa: B018 - checked here, outside the timers
-    lin._mkl_pardiso()      # load the library outside the timers
+    lin.available_backends()  # load the library outside the timers (cached)
     return bare(A, upper)
 
 

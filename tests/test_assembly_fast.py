@@ -103,7 +103,7 @@ def test_upper_pattern_with_an_unused_node():
     """A node in no element gives empty rows (and a clear error when factorised)."""
     from crackkit.fem.pattern import _Pattern
     from crackkit.errors import SolverError
-    from crackkit.solvers import factorize
+    from crackkit.linalg import factorize
 
     mesh = skfem.MeshTri.init_symmetric().refined(1)
     basis = skfem.Basis(mesh, P2V, intorder=2)

@@ -16,7 +16,7 @@ from crackkit.fracture.lefm import solve_problem
 from crackkit.materials import LinearElastic
 from crackkit.problems import SENT
 from crackkit.problems.base import Displacement
-from crackkit.solvers import available_backends
+from crackkit.linalg import available_backends
 
 P2V = skfem.ElementVector(skfem.ElementTriP2())
 ALL = ["superlu"] + (["pardiso"] if "pardiso" in available_backends() else [])

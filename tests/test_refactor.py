@@ -6,13 +6,13 @@ import pytest
 import scipy.sparse as sp
 import skfem
 
-import crackkit.solvers.linear as lin
 from crackkit.fem.elasticity import ElasticityAssembler
 from crackkit.fem.loads import boundary_dofs
 from crackkit.cohesive import Bilinear
 from crackkit.errors import SolverError
 from crackkit.materials import LinearElastic
-from crackkit.solvers import available_backends, factorize
+from crackkit.linalg import ENV_VAR, available_backends, factorize
+from crackkit.linalg.pardiso import PardisoFactorization
 from crackkit.solvers.nonlinear import NewtonSolver
 from test_nonlinear_solver import PeelingChain as _Chain  # the peeling chain model
 from test_nonlinear_solver import series_force  # the closed form of the softening spring
@@ -24,7 +24,7 @@ ALL = ["superlu"] + (["pardiso"] if HAVE_PARDISO else [])
 
 @pytest.fixture(autouse=True)
 def _no_env(monkeypatch):
-    monkeypatch.delenv(lin.ENV_VAR, raising=False)
+    monkeypatch.delenv(ENV_VAR, raising=False)
 
 
 def _same_pattern(A: sp.csr_matrix, data: np.ndarray) -> sp.csr_matrix:
@@ -220,13 +220,13 @@ def test_probe_policy_on_refactorisations(backend):
 @needs_pardiso
 def test_pardiso_memory_released_exactly_once(monkeypatch):
     phases: list[int] = []
-    real = lin._PardisoFactorization._call
+    real = PardisoFactorization._call
 
     def spy(self, phase, b, x, nrhs):
         phases.append(phase)
         return real(self, phase, b, x, nrhs)
 
-    monkeypatch.setattr(lin._PardisoFactorization, "_call", spy)
+    monkeypatch.setattr(PardisoFactorization, "_call", spy)
     A = _spd()
     fac = factorize(A, "pardiso", check=False)
     for s in (2.0, 3.0, 4.0):

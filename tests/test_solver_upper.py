@@ -1,4 +1,4 @@
-"""factorize(..., upper=True) and check="auto" (crackkit.solvers.linear)."""
+"""factorize(..., upper=True) and check="auto" (crackkit.linalg)."""
 from __future__ import annotations
 
 import numpy as np
@@ -9,7 +9,7 @@ import skfem
 from crackkit.fem.elasticity import ElasticityAssembler
 from crackkit.errors import ParameterError, SolverError
 from crackkit.materials import LinearElastic
-from crackkit.solvers import available_backends, factorize
+from crackkit.linalg import available_backends, factorize
 
 P2V = skfem.ElementVector(skfem.ElementTriP2())
 ALL = ["superlu"] + (["pardiso"] if "pardiso" in available_backends() else [])

@@ -1,5 +1,9 @@
-"""Tests of the sparse direct solver back-ends (crackkit.solvers.linear)."""
+"""Tests of the sparse direct solver back-ends (crackkit.linalg)."""
 from __future__ import annotations
+
+import importlib
+import sys
+import warnings
 
 import numpy as np
 import pytest
@@ -7,12 +11,15 @@ import scipy.sparse as sp
 import skfem
 from hypothesis import given, settings, strategies as st
 
-import crackkit.solvers.linear as lin
+import crackkit.linalg as linalg
+import crackkit.linalg.backends as backends
 from crackkit.fem.elasticity import ElasticityAssembler
 from crackkit.fem.loads import boundary_dofs
 from crackkit.errors import ParameterError, SolverError
 from crackkit.materials import LinearElastic
-from crackkit.solvers import available_backends, factorize, resolve_backend, solve
+from crackkit.linalg import ENV_VAR, available_backends, factorize, resolve_backend, solve
+from crackkit.linalg.pardiso import PardisoFactorization
+from crackkit.linalg.storage import upper_with_diagonal
 
 HAVE_PARDISO = "pardiso" in available_backends()
 needs_pardiso = pytest.mark.skipif(not HAVE_PARDISO, reason="pypardiso/MKL not available")
@@ -43,7 +50,7 @@ def system():
 
 @pytest.fixture(autouse=True)
 def _no_env(monkeypatch):
-    monkeypatch.delenv(lin.ENV_VAR, raising=False)
+    monkeypatch.delenv(ENV_VAR, raising=False)
 
 
 def _res(A, x, b) -> float:
@@ -76,13 +83,13 @@ def test_reuse_for_more_right_hand_sides(system, backend, monkeypatch):
     assert info["factor_seconds"] > 0 and info["cond_estimate"] < 1e12
     if backend == "pardiso":
         phases = []
-        orig = lin._PardisoFactorization._call
+        orig = PardisoFactorization._call
 
         def spy(self, phase, *args):
             phases.append(phase)
             return orig(self, phase, *args)
 
-        monkeypatch.setattr(lin._PardisoFactorization, "_call", spy)
+        monkeypatch.setattr(PardisoFactorization, "_call", spy)
     x1 = fact.solve(b)
     X = fact.solve(B)
     x2 = fact(2.0 * b)
@@ -140,7 +147,7 @@ def test_backend_selection(monkeypatch):
     assert resolve_backend(" SuperLU ") == "superlu"
     if HAVE_PARDISO:
         assert resolve_backend("auto") == "pardiso"
-    monkeypatch.setenv(lin.ENV_VAR, "superlu")
+    monkeypatch.setenv(ENV_VAR, "superlu")
     assert resolve_backend("auto") == "superlu"
     assert factorize(sp.eye(3) * 2.0).backend == "superlu"
     if HAVE_PARDISO:
@@ -155,14 +162,14 @@ def test_unknown_backend_message(monkeypatch):
     msg = str(e)
     for name in ("solver", "mumps", "auto", "superlu", "pardiso"):
         assert name in msg
-    monkeypatch.setenv(lin.ENV_VAR, "umfpack")
+    monkeypatch.setenv(ENV_VAR, "umfpack")
     with pytest.raises(ParameterError, match="CRACKKIT_SOLVER") as err:
         factorize(sp.eye(3))
     assert err.value.key == "solver" and err.value.value == "umfpack"
 
 
 def test_pardiso_requested_but_missing(monkeypatch):
-    monkeypatch.setattr(lin, "_mkl_pardiso", lambda: None)
+    monkeypatch.setattr(backends, "mkl_pardiso", lambda: None)
     assert available_backends() == ["superlu"]
     assert resolve_backend("auto") == "superlu"
     with pytest.raises(ParameterError, match="pardiso"):
@@ -292,3 +299,24 @@ def test_ill_conditioned_but_regular_not_flagged(backend):
                         boundary_dofs(basis, lambda x: np.isclose(x[0], 0.0)))
     f = factorize(K[free][:, free], backend)
     assert 1e8 < f.info["cond_estimate"] < 1e14
+
+
+# ----------------------------------------------------------------------------
+# the old path
+# ----------------------------------------------------------------------------
+def test_old_module_path_warns_and_gives_the_same_objects():
+    """``crackkit.solvers.linear`` (moved to ``crackkit.linalg``) warns and re-exports."""
+    saved = sys.modules.pop("crackkit.solvers.linear", None)
+    try:
+        with warnings.catch_warnings(record=True) as rec:
+            warnings.simplefilter("always")
+            old = importlib.import_module("crackkit.solvers.linear")
+        assert any(issubclass(w.category, DeprecationWarning) and "crackkit.linalg" in str(w.message)
+                   for w in rec)
+        for name in linalg.__all__:
+            assert getattr(old, name) is getattr(linalg, name)
+        assert old._upper_with_diagonal is upper_with_diagonal
+        assert old._PardisoFactorization is PardisoFactorization
+    finally:
+        if saved is not None:
+            sys.modules["crackkit.solvers.linear"] = saved

@@ -12,7 +12,9 @@ Everything here keeps its name across releases; the modules behind it may move
 :class:`Line`, :class:`Arc`, :class:`Hole`, :class:`CrackPath`, the tip
 :class:`TipState`, and the bases :class:`Criterion`, :class:`CohesiveLaw`,
 :class:`UncoupledLaw`, :class:`FiniteStrainMaterial`, :class:`InvariantJMaterial`
-(and the :class:`Material` protocol). :func:`components` gives the registries.
+(and the :class:`Material` protocol), the problem protocols :class:`LefmProblem`,
+:class:`CohesiveProblem`, :class:`StaticProblem`, :class:`ContactProblem`,
+:class:`ContactGrowthProblem` and :class:`ProblemError`. :func:`components` gives the registries.
 """
 from __future__ import annotations
 
@@ -25,14 +27,17 @@ from .fracture.tip import TipState
 from .geometry import Arc, CrackPath, Domain, Hole, Line
 from .materials.base import FiniteStrainMaterial, InvariantJMaterial, Material
 from .plugin.hookspecs import hookimpl
+from .errors import ProblemError
 from .plugin.manager import components
 from .problems.base import Param, Problem
+from .protocols import CohesiveProblem, ContactGrowthProblem, ContactProblem, LefmProblem, StaticProblem
 from .validate import number
 
 __all__ = [
     "run", "compare", "sweep", "grid", "build_problem", "make_problem", "default_out",
     "hookimpl", "components",
     "Problem", "Param", "Traction", "Displacement", "PointForce",
+    "LefmProblem", "CohesiveProblem", "StaticProblem", "ContactProblem", "ContactGrowthProblem", "ProblemError",
     "Domain", "Line", "Arc", "Hole", "CrackPath",
     "TipState", "Criterion", "critical_load_factor", "is_critical",
     "CohesiveLaw", "UncoupledLaw", "Material", "FiniteStrainMaterial", "InvariantJMaterial",

@@ -48,6 +48,33 @@ class OutputFolderError(ParameterError):
         self.args = (f"{key} {str(value)!r}: {reason}",)
 
 
+class OptionError(ParameterError, TypeError):
+    """A run option that the analysis does not take (also a :class:`TypeError`, like an unexpected keyword).
+
+    Parameters
+    ----------
+    key : str
+        The option as given.
+    value : Any
+        Its value.
+    allowed : str
+        What the analysis takes (the message starts with "did you mean ...?" when one is close).
+    """
+
+
+class ProblemError(CrackkitError, NotImplementedError):
+    """A problem does not define what its analysis calls; the message names what to define.
+
+    Also a :class:`NotImplementedError` (what a missing method of the
+    :class:`~crackkit.problems.base.Problem` base raised before).
+
+    Parameters
+    ----------
+    message : str
+        One line: the problem, the analysis and the methods to define.
+    """
+
+
 def did_you_mean(name: Any, known: Iterable[str]) -> str:
     """``"did you mean 'x'? "`` for the closest of ``known`` to ``name``, or ``""`` (a message prefix).
 

@@ -2,7 +2,7 @@
 
 Displacement control: the load parameter ``lam`` goes from 0 to 1 and
 scales the problem's prescribed displacements (and dead loads). Every
-increment is solved by :class:`crackkit.solvers.nonlinear.NewtonSolver`
+increment is solved by :class:`crackkit.nonlinear.NewtonSolver`
 (line search, cut-back and growth of the increment); the cohesive history
 is committed only when an increment has converged.
 
@@ -29,19 +29,21 @@ from __future__ import annotations
 
 import math
 import time
-from dataclasses import dataclass, field, fields, replace
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any, Callable
 
 import numpy as np
 
-from .base import Analysis, RunResult, Stop, recording
+from ..protocols import CohesiveProblem, require
+from .base import RUN_OPTIONS, Analysis, GrowthCriteriaOptions, RunResult, Stop, option, recording
 from ..errors import GeometryError
 from ..fem.fields import vertex_displacement
+from ..nonlinear import NewtonOptions, NewtonSolver, NonlinearSolverError
 from ..io.run_writer import RunWriter, von_mises
 from ..io.writer import path_title, plot_path, save_xy_plot
 from ..mesh import build_mesh
-from ..validate import boolean, choice, integer, number
+from ..validate import number
 from ..cohesive.insertion import cohesive_tip_state, model_criticality
 from ..fracture.criteria import kink, make_criteria
 from ..fracture.increment import crack_increment
@@ -52,77 +54,36 @@ __all__ = ["CohesiveOptions", "CohesiveResult", "run_cohesive", "crack_measures"
 
 
 @dataclass(frozen=True)
-class CohesiveOptions:
+class CohesiveOptions(GrowthCriteriaOptions):
     """Settings of a cohesive run (the run options it understands; see :func:`run_cohesive`)."""
 
-    criterion: str = "msed"
-    criteria: tuple = ()
-    criterion_parameters: dict = field(default_factory=dict)
-    source: str = "k"
-    da: float | None = None
-    steps: int | None = None
-    increments: int | None = None
-    solver: str = "auto"
-    fields: bool = True
-    plots: bool = True
-    field_every: int | None = None
-    line_search: str = "none"
-    max_iter: int = 25
-    rtol: float = 1e-6
-    etol: float = 1e-12
-    event_tol: float = 0.05
-    max_insertions_per_load: int = 40
-    r_c: float | None = None
-    sif_radius: float | None = None
-    sif_method: str = "interaction"
-    min_increment: float = 1.0 / 32.0
-    jumps: tuple = (1.0, 2.0)
-    cycle_iterations: int = 4
-    stabilization: float | None = None
-    stabilization_span: float = 1.0
-    predictor: str = "secant"
-    backoff: bool = True
+    analysis = "cohesive"
+    ignores = RUN_OPTIONS
 
-    @classmethod
-    def from_options(cls, options: dict) -> "CohesiveOptions":
-        """Build from run options, ignoring the ones this analysis does not use."""
-        names = {f.name for f in fields(cls)}
-        kw = {k: v for k, v in options.items() if k in names and v is not None}
-        if "criteria" in kw and isinstance(kw["criteria"], str):
-            kw["criteria"] = tuple(c for c in kw["criteria"].split(",") if c)
-        return cls(**kw).checked()
-
-    def checked(self) -> "CohesiveOptions":
-        from ..registry import installed_components as components
-
-        comps = components()
-        comps.criteria.get(self.criterion)
-        crit = tuple(dict.fromkeys((self.criterion, *self.criteria)))
-        for c in crit:
-            comps.criteria.get(c)
-        return replace(
-            self, criteria=crit,
-            da=None if self.da is None else number("da", self.da, gt=0.0),
-            steps=None if self.steps is None else integer("steps", self.steps, ge=0),
-            increments=None if self.increments is None else integer("increments", self.increments, ge=1),
-            fields=boolean("fields", self.fields), plots=boolean("plots", self.plots),
-            field_every=None if self.field_every is None else integer("field_every", self.field_every, ge=1),
-            line_search=choice("line_search", self.line_search, ("energy", "residual", "none")),
-            source=choice("source", self.source, ("k", "fields")),
-            max_iter=integer("max_iter", self.max_iter, ge=1), rtol=number("rtol", self.rtol, gt=0.0),
-            etol=number("etol", self.etol, gt=0.0), event_tol=number("event_tol", self.event_tol, gt=0.0),
-            max_insertions_per_load=integer("max_insertions_per_load", self.max_insertions_per_load, ge=1),
-            r_c=None if self.r_c is None else number("r_c", self.r_c, gt=0.0),
-            sif_radius=None if self.sif_radius is None else number("sif_radius", self.sif_radius, gt=0.0),
-            sif_method=choice("sif_method", self.sif_method, ("interaction", "fit")),
-            min_increment=number("min_increment", self.min_increment, gt=0.0),
-            jumps=tuple(number("jumps", j, gt=0.0) for j in self.jumps),
-            cycle_iterations=integer("cycle_iterations", self.cycle_iterations, ge=1),
-            stabilization=None if self.stabilization is None else number("stabilization", self.stabilization,
-                                                                          ge=0.0),
-            stabilization_span=number("stabilization_span", self.stabilization_span, gt=0.0),
-            predictor=choice("predictor", self.predictor, ("none", "secant")),
-            backoff=boolean("backoff", self.backoff))
+    criterion: str = option("msed", doc="the criterion that picks the direction")
+    source: str = option("k", choices=("k", "fields"), doc="what the criteria read")
+    steps: int | None = option(None, kind="int", ge=0, doc="insertions (growing paths) or load increments")
+    increments: int | None = option(None, kind="int", ge=1, doc="load increments")
+    solver: str = option("auto", doc="linear solver back-end")
+    fields: bool = option(True, doc="write the VTU fields")
+    plots: bool = option(True, doc="write the PNG plots")
+    field_every: int | None = option(None, kind="int", ge=1, doc="a VTU file every this many steps")
+    line_search: str = option("none", choices=("energy", "residual", "none"))
+    max_iter: int = option(25, ge=1)
+    rtol: float = option(1e-6, gt=0.0)
+    etol: float = option(1e-12, gt=0.0)
+    event_tol: float = option(0.05, gt=0.0, doc="allowed overshoot of damage onset")
+    max_insertions_per_load: int = option(40, ge=1)
+    r_c: float | None = option(None, kind="float", gt=0.0, doc="sampling radius of the field criteria")
+    sif_radius: float | None = option(None, kind="float", gt=0.0)
+    sif_method: str = option("interaction", choices=("interaction", "fit"))
+    min_increment: float = option(1.0 / 32.0, gt=0.0)
+    jumps: tuple = option((1.0, 2.0), kind="floats", gt=0.0)
+    cycle_iterations: int = option(4, ge=1)
+    stabilization: float | None = option(None, kind="float", ge=0.0)
+    stabilization_span: float = option(1.0, gt=0.0)
+    predictor: str = option("secant", choices=("none", "secant"))
+    backoff: bool = option(True)
 
 
 @dataclass
@@ -323,7 +284,7 @@ def plot_cohesive(out: Path, result: CohesiveResult) -> None:
 def _build_model(problem: Any, ccracks: list, law: Any, controls: dict) -> CohesiveModel:
     cmesh = build_mesh(problem.domain(), [c.path for c in ccracks], **controls)
     return CohesiveModel(cmesh, problem.material(), law, ccracks, problem.boundary_conditions(),
-                         thickness=float(getattr(problem, "thickness", 1.0)),
+                         thickness=float(problem.thickness),
                          viscosity=float(problem.params.get("viscosity", 0.0) or 0.0))
 
 
@@ -346,8 +307,6 @@ def _law_stiffness(law: Any) -> float:
 
 
 def _solver(model: CohesiveModel, opts: CohesiveOptions, d0: float, memory: float = 0.0):
-    from ..solvers.nonlinear import NewtonOptions, NewtonSolver
-
     no = NewtonOptions(max_iter=opts.max_iter, rtol=opts.rtol, etol=opts.etol, line_search=opts.line_search,
                        backend=opts.solver, initial_increment=d0, max_increment=d0,
                        min_increment=min(opts.min_increment * d0, d0), jumps=tuple(opts.jumps),
@@ -364,18 +323,21 @@ def run_cohesive(problem: Any, *, out: str | Path | None = None, progress: Calla
 
     Parameters
     ----------
-    problem : Problem
-        A problem with ``cohesive_cracks()``, ``cohesive_law()``, ``domain()``,
-        ``boundary_conditions()``, ``mesh_controls()``, and optionally
-        ``thickness``, ``force_measure()``, ``displacement_measure(lam)``,
-        ``reference()``, parameters ``steps`` (load increments), ``da``,
-        ``insertions``, ``r_c``, ``viscosity``.
+    problem : CohesiveProblem
+        A :class:`crackkit.protocols.CohesiveProblem`: ``cohesive_cracks()``,
+        ``cohesive_law()``, ``domain()``, ``boundary_conditions()``,
+        ``mesh_controls()``, and the optional hooks ``thickness``,
+        ``force_measure()``, ``displacement_measure(lam)``, ``reference()``
+        (defaults in :class:`~crackkit.problems.base.Problem`); parameters
+        ``steps`` (load increments), ``da``, ``insertions``, ``r_c``, ``viscosity``.
     out : str or Path, optional
         Folder for the files (history.csv, path.csv, summary.json, fields/, PNGs).
     progress : callable, optional
         ``progress(step, total, message)``.
     **options
-        Run options (:class:`CohesiveOptions`); unknown ones are ignored. ``steps``
+        Run options (:class:`CohesiveOptions`); those of other analyses
+        (:data:`~crackkit.analyses.base.RUN_OPTIONS`) are ignored, an unknown
+        one fails naming the close ones. ``steps``
         is the maximum number of insertions when a path grows, else it overrides the
         number of load increments; ``criterion`` (default ``msed``) drives the
         direction, ``criteria`` are recorded too; ``criterion_parameters`` go to
@@ -386,8 +348,7 @@ def run_cohesive(problem: Any, *, out: str | Path | None = None, progress: Calla
     -------
     CohesiveResult
     """
-    from ..solvers.nonlinear import NonlinearSolverError
-
+    require(problem, CohesiveProblem, "cohesive")
     opts = CohesiveOptions.from_options(options)
     t_start = time.perf_counter()
     params = dict(problem.params)
@@ -402,20 +363,20 @@ def run_cohesive(problem: Any, *, out: str | Path | None = None, progress: Calla
     da = crack_increment(opts.da, problem_da=params.get("da"), h=h_c, elements=5.0)
     r_c = opts.r_c or (opts.criterion_parameters or {}).get("r_c") or params.get("r_c") or 6.0 * h_c
     sif_radius = opts.sif_radius or params.get("sif_radius")
-    if sif_radius is None and hasattr(problem, "default_sif_radius"):
+    if sif_radius is None:
         sif_radius = problem.default_sif_radius()
     stab = opts.stabilization if opts.stabilization is not None else params.get("stabilization", 0.0)
     opts = replace(opts, da=da, r_c=float(r_c), stabilization=number("stabilization", stab, ge=0.0))
     crits = make_criteria(opts.criteria, opts.criterion_parameters, r_c=float(r_c), source=opts.source) \
         if growing else {}
-    where, comp = problem.force_measure() if hasattr(problem, "force_measure") else (None, None)
-    measure = getattr(problem, "displacement_measure", lambda lam: lam)
-    reference = dict(problem.reference()) if hasattr(problem, "reference") else {}
+    where, comp = problem.force_measure() or (None, None)
+    measure = problem.displacement_measure
+    reference = dict(problem.reference())
     result = CohesiveResult(opts, problem=problem.name, parameters=params,
                             law=getattr(law, "name", type(law).__name__), reference=reference)
     writer = RunWriter.open(out, fields=opts.fields, plots=opts.plots)
     field_every = opts.field_every or max(1, n_inc // 10)
-    result.reference_curve = getattr(problem, "propagation_force", None)
+    result.reference_curve = problem.propagation_force
     result.grows = growing
 
     try:
@@ -573,16 +534,16 @@ def run_cohesive(problem: Any, *, out: str | Path | None = None, progress: Calla
         s = _solver(new, opts, current["d"], current["solver"].force_memory)
         st = s.solve(u_new, hist, lam, lam)
         if not st.converged:  # the other Newton (with / without line search), then more iterations
-            st = s._with(line_search=s.options.fallback_line_search or "energy").solve(u_new, hist, lam, lam)
+            st = s.using(line_search=s.options.fallback_line_search or "energy").solve(u_new, hist, lam, lam)
         if not st.converged:
-            st = s._with(line_search="none", max_iter=s.options.jump_iterations).solve(u_new, hist, lam, lam)
+            st = s.using(line_search="none", max_iter=s.options.jump_iterations).solve(u_new, hist, lam, lam)
         lam_eq = lam
         if not st.converged and opts.backoff:
             # unstable growth (a snap-back under displacement control): no equilibrium at this load with the
             # longer crack; look for one at a lower load, as a path-following method would
             for k in (0.25, 0.5, 1.0, 2.0):
                 lower = max(lam - k * d0, 0.0)
-                st = s._with(line_search="none", max_iter=s.options.jump_iterations).solve(u_new, hist, lam, lower)
+                st = s.using(line_search="none", max_iter=s.options.jump_iterations).solve(u_new, hist, lam, lower)
                 if st.converged:
                     lam_eq = lower
                     break
@@ -705,4 +666,9 @@ class CohesiveAnalysis(Analysis):
     """``analysis = "cohesive"``: cohesive zones, growth by cohesive insertion."""
 
     name = "cohesive"
+    problem_type = CohesiveProblem
     run = staticmethod(cohesive_analysis)
+
+    def check(self, **options: Any) -> None:
+        """Validate the run options before the output folder is touched (:meth:`CohesiveOptions.from_options`)."""
+        CohesiveOptions.from_options({k: v for k, v in options.items() if k != "overwrite"})

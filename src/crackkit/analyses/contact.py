@@ -1,9 +1,11 @@
 """``crackkit run`` for problems with ``analysis = "contact"``, and the run files.
 
-A contact problem provides ``contact_setup() ->``
-:class:`~crackkit.contact.solver.ContactSetup` (bodies, rigid surfaces,
-pairs, schedule) and, optionally, ``contact_summary(result) -> dict`` with
-its own figures (Hertz half-width, forces of the sliding block, ...).
+A contact problem (:class:`crackkit.protocols.ContactProblem`) provides
+``contact_setup() ->`` :class:`~crackkit.contact.solver.ContactSetup`
+(bodies, rigid surfaces, pairs, schedule) and, optionally,
+``contact_summary(result) -> dict`` with its own figures (Hertz half-width,
+forces of the sliding block, ...; default none). The run options are
+:class:`ContactOptions`.
 
 Files written into ``out``:
 
@@ -30,12 +32,26 @@ from typing import Any
 
 import numpy as np
 
-from .base import Analysis, RunResult, recording
+from ..protocols import ContactProblem, require
+from .base import RUN_OPTIONS, Analysis, Options, RunResult, option, recording
 from ..contact.search import shape
 from ..contact.solver import ContactModel, ContactResult, StepRecord, solve
 from ..io.run_writer import RunWriter
 
-__all__ = ["run_contact", "ContactRunResult", "ContactAnalysis", "contact_fields", "nodal_contact_fields"]
+__all__ = ["run_contact", "ContactRunResult", "ContactAnalysis", "ContactOptions", "contact_fields",
+           "nodal_contact_fields"]
+
+
+@dataclass(frozen=True)
+class ContactOptions(Options):
+    """The run options of a contact run (the other run options are ignored)."""
+
+    analysis = "contact"
+    ignores = RUN_OPTIONS
+
+    steps: int | None = option(None, kind="int", ge=1, doc="increments of the schedule (default the problem's)")
+    solver: str = option("auto", doc="linear solver back-end")
+    fields: bool = option(True, doc="write the VTU fields")
 
 
 def nodal_contact_fields(model: ContactModel) -> list[dict[str, np.ndarray]]:
@@ -122,8 +138,9 @@ def run_contact(problem: Any, *, out: Any = None, progress: Any = None, steps: i
 
     Parameters
     ----------
-    problem : object
-        Provides ``contact_setup()`` and optionally ``contact_summary(result)``.
+    problem : ContactProblem
+        Provides ``contact_setup()`` and optionally ``contact_summary(result)``
+        (:class:`crackkit.protocols.ContactProblem`).
     out : path, optional
         Output folder (nothing is written without it).
     progress : callable, optional
@@ -134,6 +151,7 @@ def run_contact(problem: Any, *, out: Any = None, progress: Any = None, steps: i
     fields : bool
         Write VTU fields.
     """
+    require(problem, ContactProblem, "contact")
     setup = problem.contact_setup()
     model = ContactModel(setup.bodies, setup.pairs, setup.rigid)
     writer = RunWriter.open(out, fields=fields, digits=10)
@@ -145,7 +163,7 @@ def run_contact(problem: Any, *, out: Any = None, progress: Any = None, steps: i
         if writer.fields:
             contact_fields(result.model, result.x, rec.step, writer, rec.t)
 
-    problem_info = {"problem": getattr(problem, "name", ""), "parameters": dict(getattr(problem, "params", {}))}
+    problem_info = {"problem": problem.name, "parameters": dict(problem.params)}
     part = ContactRunResult(model, np.zeros(0), **problem_info)
 
     def on_error() -> None:
@@ -158,10 +176,10 @@ def run_contact(problem: Any, *, out: Any = None, progress: Any = None, steps: i
         res = solve(model, t_end=setup.t_end, steps=int(steps or setup.steps), backend=solver or "auto",
                     on_step=on_step if out is not None else None, progress=progress,
                     seat_substeps=getattr(setup, "seat_substeps", 0))
-    if hasattr(problem, "contact_summary") and res.steps:
+    if res.steps:
         res.extra.update(problem.contact_summary(res))
-    res.extra["problem"] = getattr(problem, "name", "")
-    res.extra["parameters"] = dict(getattr(problem, "params", {}))
+    res.extra["problem"] = problem.name
+    res.extra["parameters"] = dict(problem.params)
     res.extra["dofs"] = model.mb.ndofs
     res.extra["penalties"] = {pr.name: {"eps_N": pr.eps, "eps_T": pr.eps_t, "scheme": pr.scheme,
                                         "segmented": pr.segmented} for pr in model.pairs}
@@ -173,12 +191,18 @@ def run_contact(problem: Any, *, out: Any = None, progress: Any = None, steps: i
 
 def contact_analysis(problem: Any, *, out: Any = None, progress: Any = None, **options: Any) -> ContactResult:
     """Quasi-static frictional contact (:func:`run_contact`)."""
-    keep = {k: options[k] for k in ("steps", "solver", "fields") if k in options}
-    return run_contact(problem, out=out, progress=progress, **keep)
+    opts = ContactOptions.from_options(options)
+    return run_contact(problem, out=out, progress=progress, steps=opts.steps, solver=opts.solver,
+                       fields=opts.fields)
 
 
 class ContactAnalysis(Analysis):
     """``analysis = "contact"``: quasi-static frictional contact."""
 
     name = "contact"
+    problem_type = ContactProblem
     run = staticmethod(contact_analysis)
+
+    def check(self, **options: Any) -> None:
+        """Validate the run options before the output folder is touched (:class:`ContactOptions`)."""
+        ContactOptions.from_options(options)

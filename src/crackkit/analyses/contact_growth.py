@@ -49,19 +49,9 @@ The loop
    ``source="fields"``). The fit's annulus, K and T are recorded with each
    kink (``fit_*``).
 
-   Measured on :class:`~crackkit.problems.wedge_growth.WedgeGrowth` (P1,
-   1.8-2.6k dofs, MTS; ``tests/test_contact_growth.py``): symmetric wedge,
-   annulus (0.1, 0.36) at the first insertion (``r_out`` set by the mouth at
-   0.40; nearest contact point 0.60), (0.075, 0.30) later: kinks +0.13,
-   -0.37, +0.41, -0.38, +0.52 deg over 5 insertions, ``|K_II / K_I| <=
-   4.5e-3``, lateral drift of the path <= 1.4e-4 (0.006 h_c) -- with the
-   field criteria (``"none"``) +9.3, -26.9, +48.7, -69.6 deg (zigzag).
-   Tilt +5 / -5 deg: first kink +2.93 / -2.68 deg (fields +2.27 / -2.51),
-   ``K_II`` of the predicted sign, the next kinks -0.25, -1.04 / +0.12,
-   +0.11 deg. First-kink sensitivity to the annulus (symmetric / +5 deg):
-   (0.1, 0.3) +0.15 / +2.98, (0.15, 0.3) +0.20 / +2.97, (0.2, 0.36) +0.17 /
-   +2.99; (0.1, 0.2), 121 points, -0.79 / +2.13; (0.2, 0.6), across the
-   mouth, K_I 13% low, T 1.64 against 0.39, misfit 10 times larger.
+   The measured kinks, ``K_II / K_I``, path drift and the sensitivity to
+   the annulus on :class:`~crackkit.problems.wedge_growth.WedgeGrowth` are in
+   ``docs/contact.md``, section "Contact-growth: measured".
 4. The path is extended by ``da`` in the chosen direction, the problem builds
    the setup on a new mesh, and the state is carried over: the body's
    displacement by side-aware interpolation
@@ -84,19 +74,8 @@ The loop
 Energy bookkeeping at every converged step (the lines of
 :func:`~crackkit.contact.solver.solve`, copied, see :class:`_Stepper`):
 ``energy_error = (W_ext + remesh_energy - U_S - U_coh - U_G - U_f - U_jump) / W_ext``.
-Measured (symmetric wedge, fit): ``|energy_error| <= 7.2e-4`` at every
-step. The energy booked at the transfers is not small: ``remesh_energy /
-W_ext`` = -3.5% after 3 insertions, -6.4% after 4, -8.2% after 5 (the field
-criteria: -3.5% after 3, -4.0% after 5 on their zigzag path). The fit shows
-why: at the insertions ``K_I^2 / E' = 1.41, 3.3, 3.0, 3.3, 3.0 G_c`` -- the
-leading point reaches onset late (probably: the zone cannot extend past the
-cohesive tip), the inserted segment releases the surplus at fixed ``t`` (two
-insertions at one ``t`` twice), and what the new segments do not dissipate
-is the transfer term (-4.5e-3 and -4.6e-3 at the first of a pair, 3.6
-``G_c da``). Dissipation slope ``dU_G / dL_broken`` (first to last
-insertion row): 0.949 ``G_c`` over 3 insertions, 0.955 over 5 (least
-squares over the rows from the first insertion 0.950 / 0.960); not within
-3%, so not tested (the field criteria: 0.97 and 1.21).
+The measured energy error, ``remesh_energy`` and dissipation slope are in
+``docs/contact.md``, section "Contact-growth: measured".
 
 Files in ``out``: ``history.csv`` (one row per converged step, ``event =
 step``, and per insertion, ``event = insertion``), ``summary.json``,
@@ -113,11 +92,12 @@ from typing import Any, Callable, Sequence
 
 import numpy as np
 
-from .base import Analysis, RunResult, Stop, recording
-from ..errors import GeometryError, ParameterError
+from ..protocols import ContactGrowthProblem, require
+from .base import RUN_OPTIONS, Analysis, GrowthCriteriaOptions, RunResult, Stop, option, recording
+from ..errors import GeometryError, ParameterError, ProblemError
 from ..io.run_writer import RunWriter
 from ..io.writer import path_title, plot_path, save_xy_plot
-from ..validate import boolean, integer, number
+from ..validate import number
 from ..contact.solver import ContactModel, newton
 from ..cohesive.insertion import leading_criticality
 from ..fem.fields import nodal_stress
@@ -126,17 +106,13 @@ from ..fracture.increment import crack_increment
 from ..fracture.tip import TipState
 from ..fracture.tipstate import TipK, fit_radii, tip_k, tip_state
 
-__all__ = ["ContactGrowthResult", "grow_contact", "body_criticality", "body_tip_state", "loaded_length",
-           "contact_distance"]
+__all__ = ["ContactGrowthResult", "ContactGrowthOptions", "grow_contact", "body_criticality", "body_tip_state",
+           "loaded_length", "contact_distance"]
 
 
 # ---------------------------------------------------------------------------------
 # the state at the cohesive tip of a contact body
 # ---------------------------------------------------------------------------------
-def _linear_material(material: Any) -> Any:
-    return material.linearized() if hasattr(material, "linearized") else material
-
-
 def _vector_basis(body: Any) -> Any:
     """An ``ElementVector`` basis on the body's mesh with the body's numbering (dof ``2 s + c``)."""
     import skfem
@@ -223,7 +199,7 @@ def body_tip_state(body: Any, u_body: np.ndarray, path: Any, end: int, *, stress
     """
     if sif_method not in ("none", "fit"):
         raise ParameterError("sif_method", sif_method, "none or fit")
-    mat = _linear_material(body.material)
+    mat = body.material.linearized()
     basis = None
     if stress is None:
         basis = _vector_basis(body)
@@ -433,19 +409,32 @@ class ContactGrowthResult(RunResult):
                 "final_path": [c.points.tolist() for c in self.paths], **self.extra}
 
 
-def _options(criterion, criteria, criterion_parameters, da, insertions, options) -> dict:
-    from ..registry import installed_components as components
+@dataclass(frozen=True)
+class ContactGrowthOptions(GrowthCriteriaOptions):
+    """The run options of a contact-growth run (see :func:`grow_contact`; the other run options are ignored)."""
 
-    if isinstance(criteria, str):
-        criteria = tuple(c for c in criteria.split(",") if c)
-    comps = components()
-    for c in (criterion, *criteria):
-        comps.criteria.get(c)  # ParameterError naming the registered ones
-    if criterion_parameters is not None and not isinstance(criterion_parameters, dict):
-        raise ParameterError("criterion_parameters", criterion_parameters, "a dict of criterion parameters")
-    return {"criteria": tuple(dict.fromkeys((criterion, *criteria))),
-            "da": None if da is None else number("da", da, gt=0.0),
-            "insertions": None if insertions is None else integer("insertions", insertions, ge=0)}
+    analysis = "contact-growth"
+    ignores = RUN_OPTIONS
+
+    criterion: str = option("msed", doc="the criterion that picks the direction")
+    insertions: int | None = option(None, kind="int", ge=0, doc="largest number of insertions")
+    r_c: float | None = option(None, kind="float", gt=0.0, doc="sampling radius of the field criteria")
+    steps: int | None = option(None, kind="int", ge=1, doc="increments of the schedule")
+    max_iter: int = option(30, ge=1)
+    rtol: float = option(1e-8, gt=0.0)
+    backend: str = option("auto", doc="linear solver back-end")
+    event_tol: float = option(0.05, gt=0.0, doc="allowed overshoot of damage onset")
+    event_fraction: float | None = option(0.25, kind="float", gt=0.0, optional=True, doc="stick-slip events")
+    backoff: bool = option(True, doc="look for equilibrium at lower t after an insertion")
+    max_insertions_per_load: int = option(20, ge=1)
+    plots: bool = option(True, doc="write the PNG plots")
+    sif_method: str = option("fit", choices=("fit", "none"), doc="K from the Williams fit, or field criteria")
+    radii: tuple | None = option(None, kind="floats", ge=0.0, doc="fixed annulus (r_in, r_out) of the fit")
+
+    def check(self) -> None:
+        """``radii`` is a pair with ``r_out > 0``."""
+        if self.radii is not None and (len(self.radii) != 2 or not self.radii[1] > 0.0):
+            raise ParameterError("radii", self.radii, "(r_in, r_out) with r_out > 0")
 
 
 def grow_contact(problem: Any, *, out: str | Path | None = None, progress: Callable | None = None,
@@ -460,10 +449,11 @@ def grow_contact(problem: Any, *, out: str | Path | None = None, progress: Calla
 
     Parameters
     ----------
-    problem : Problem
-        Provides ``growing_cracks()`` and ``contact_setup(cracks)`` (see the
-        module documentation); parameters ``da``, ``insertions``, ``r_c`` and
-        ``h_cohesive`` (the cohesive element size) are used as defaults.
+    problem : ContactGrowthProblem
+        Provides ``growing_cracks()`` and ``contact_setup(cracks)``
+        (:class:`crackkit.protocols.ContactGrowthProblem`, the optional hooks
+        defaulted by :class:`~crackkit.problems.base.Problem`); parameters
+        ``da``, ``insertions``, ``r_c`` and ``h_cohesive`` (the cohesive element size) are used as defaults.
     out : str or Path, optional
         Folder for history.csv, summary.json, path.csv, path.png, force_penetration.png.
     progress : callable, optional
@@ -509,27 +499,27 @@ def grow_contact(problem: Any, *, out: str | Path | None = None, progress: Calla
     -------
     ContactGrowthResult
     """
-    for need in ("growing_cracks", "contact_setup"):
-        if not callable(getattr(problem, need, None)):
-            raise ParameterError("problem", getattr(problem, "name", type(problem).__name__),
-                                 f"a problem with {need}() (see crackkit.contact.growth)")
-    params = dict(getattr(problem, "params", {}) or {})
-    opts = _options(criterion, criteria, criterion_parameters, da, insertions, {})
-    max_insert = opts["insertions"] if opts["insertions"] is not None else int(params.get("insertions") or 10)
+    require(problem, ContactGrowthProblem, "contact-growth")
+    opts = ContactGrowthOptions.from_options({
+        "criterion": criterion, "criteria": criteria, "criterion_parameters": criterion_parameters, "da": da,
+        "insertions": insertions, "r_c": r_c, "steps": steps, "max_iter": max_iter, "rtol": rtol,
+        "backend": backend, "event_tol": event_tol, "event_fraction": event_fraction, "backoff": backoff,
+        "max_insertions_per_load": max_insertions_per_load, "plots": plots, "sif_method": sif_method,
+        "radii": radii, **ignored})
+    criterion, criterion_parameters, steps = opts.criterion, opts.criterion_parameters, opts.steps
+    max_iter, rtol, backend, event_tol = opts.max_iter, opts.rtol, opts.backend, opts.event_tol
+    event_fraction, backoff, max_insertions_per_load = opts.event_fraction, opts.backoff, opts.max_insertions_per_load
+    plots, sif_method, radii = opts.plots, opts.sif_method, opts.radii
+    params = dict(problem.params)
+    max_insert = opts.insertions if opts.insertions is not None else int(params.get("insertions") or 10)
     h_c = params.get("h_cohesive")
-    r_c = r_c if r_c is not None else (criterion_parameters or {}).get("r_c", params.get("r_c"))
-    if (opts["da"] is None and not params.get("da") or r_c is None) and h_c is None:
-        raise ParameterError("da / r_c", (opts["da"] or params.get("da") or None, r_c), "given, or a problem "
+    r_c = opts.r_c if opts.r_c is not None else (criterion_parameters or {}).get("r_c", params.get("r_c"))
+    if (opts.da is None and not params.get("da") or r_c is None) and h_c is None:
+        raise ParameterError("da / r_c", (opts.da or params.get("da") or None, r_c), "given, or a problem "
                              "parameter h_cohesive (cohesive element size) to default them to 4 h_cohesive")
-    da = crack_increment(opts["da"], problem_da=params.get("da"), h=h_c, elements=4.0)
+    da = crack_increment(opts.da, problem_da=params.get("da"), h=h_c, elements=4.0)
     r_c = number("r_c", r_c if r_c is not None else 4.0 * float(h_c), gt=0.0)
-    event_tol = number("event_tol", event_tol, gt=0.0)
-    backoff = boolean("backoff", backoff)
-    if sif_method not in ("fit", "none"):
-        raise ParameterError("sif_method", sif_method, "fit (K from the Williams fit) or none (field criteria)")
-    if radii is not None:
-        radii = (number("radii[0]", radii[0], ge=0.0), number("radii[1]", radii[1], gt=0.0))
-    crits = make_criteria(opts["criteria"], criterion_parameters, r_c=r_c,
+    crits = make_criteria(opts.criteria, criterion_parameters, r_c=r_c,
                           source="k" if sif_method == "fit" else "fields")
 
     cracks = list(problem.growing_cracks())
@@ -537,7 +527,7 @@ def grow_contact(problem: Any, *, out: str | Path | None = None, progress: Calla
         raise ParameterError("growing_cracks", cracks, "at least one CohesiveCrack with grow_ends")
     setup = problem.contact_setup(cracks)
     model = ContactModel(setup.bodies, setup.pairs, setup.rigid)
-    name = getattr(problem, "growing_body", None) or next(
+    name = problem.growing_body or next(
         (b.name for b in model.mb.bodies if b.interfaces), None)
     if name is None:
         raise ParameterError("contact_setup", "no cohesive body", "a body with cohesive interfaces (Body(cohesive=...))")
@@ -557,16 +547,16 @@ def grow_contact(problem: Any, *, out: str | Path | None = None, progress: Calla
         raise ParameterError("large_deformation", True, "false for the growing body: the tip fields are read "
                              "with a small-strain stress (finite strain is not built here yet)")
     t_end = float(setup.t_end)
-    n_steps = integer("steps", steps, ge=1) if steps is not None else int(setup.steps)
+    n_steps = steps if steps is not None else int(setup.steps)
     dt0 = t_end / n_steps
     dt_min, event_min = dt0 / 64.0, dt0 / 16.0
-    domain = problem.domain() if callable(getattr(problem, "domain", None)) else None
-    force_of = getattr(problem, "contact_force", None)
-    disp_of = getattr(problem, "contact_displacement", None)
-    broken_of = getattr(problem, "broken_length", None)
-    names = list(opts["criteria"])
+    try:
+        domain = problem.domain()
+    except ProblemError:  # no body outline (the Problem default): the run does not stop at the boundary
+        domain = None
+    names = list(opts.criteria)
     result = ContactGrowthResult(criterion, tuple(names), da, r_c, sif_method=sif_method,
-                                 problem=getattr(problem, "name", type(problem).__name__), parameters=params)
+                                 problem=problem.name, parameters=params)
     writer = RunWriter.open(out, plots=plots)
     t_start = time.perf_counter()
 
@@ -600,14 +590,13 @@ def grow_contact(problem: Any, *, out: str | Path | None = None, progress: Calla
         _, b = body_of(m)
         tip = cracks[0].path.tip(cracks[0].grow_ends[0])[0] if cracks[0].grow_ends else (math.nan, math.nan)
         r = {"step": counters["row"], "event": event, "t": t,
-             "force": float(force_of(m)) if force_of is not None else math.nan,
-             "displacement": float(disp_of(t)) if disp_of is not None else t,
+             "force": float(problem.contact_force(m)),
+             "displacement": float(problem.contact_displacement(t)),
              "W_ext": W, "U_S": e["U_S"], "U_coh": e["U_coh"], "U_G": e["U_G"], "U_f": e["U_f"],
              "remesh_energy": book["remesh"], "U_jump": book["U_jump"],
              "energy_error": (W + book["remesh"] - total) / scale if W != 0 or total != 0 else 0.0,
              "crack_length": float(sum(c.path.length for c in cracks)),
-             "broken_length": float(broken_of(b)) if broken_of is not None else float(
-                 sum(ci.broken_length() for ci in b.interfaces)),
+             "broken_length": float(problem.broken_length(b)),
              "leading_criticality": critical(m), "tip_x": float(tip[0]), "tip_y": float(tip[1]),
              "theta_deg": math.degrees(last_theta.get(criterion, math.nan)),
              **{f"theta_{n}_deg": math.degrees(last_theta.get(n, math.nan)) for n in names},
@@ -625,7 +614,7 @@ def grow_contact(problem: Any, *, out: str | Path | None = None, progress: Calla
         """One round of insertions at the critical ends; the re-equilibrated model, state and ``t``."""
         i, b = body_of(m)
         u_b = x[m.mb.offsets[i]:m.mb.offsets[i + 1]]
-        stress = nodal_stress(_vector_basis(b), u_b[:b.model.n_u], _linear_material(b.material))
+        stress = nodal_stress(_vector_basis(b), u_b[:b.model.n_u], b.material.linearized())
         for k, e in ends(m):
             if body_criticality(b.interfaces[k], e) < 1.0:
                 continue
@@ -773,11 +762,10 @@ def grow_contact(problem: Any, *, out: str | Path | None = None, progress: Calla
     result.model, result.x = stepper.model, stepper.state["x"]
     result.insertions, result.steps, result.cutbacks = counters["insertions"], counters["steps"], counters["cutbacks"]
     result.wall_time = time.perf_counter() - t_start
-    if callable(getattr(problem, "contact_summary", None)):
-        try:
-            result.extra.update(problem.contact_summary(result))
-        except Exception as exc:  # the problem's figures are extras: keep the run
-            result.notes.append(f"contact_summary failed: {exc}")
+    try:
+        result.extra.update(problem.contact_summary(result))
+    except Exception as exc:  # the problem's figures are extras: keep the run
+        result.notes.append(f"contact_summary failed: {exc}")
     result.out = None if writer.out is None else str(writer.out)
     _finish(writer, result, stepper.model)
     return result
@@ -824,4 +812,9 @@ class ContactGrowthAnalysis(Analysis):
     """``analysis = "contact-growth"``: cohesive insertion in bodies in contact."""
 
     name = "contact-growth"
+    problem_type = ContactGrowthProblem
     run = staticmethod(contact_growth_analysis)
+
+    def check(self, **options: Any) -> None:
+        """Validate the run options before the output folder is touched (:class:`ContactGrowthOptions`)."""
+        ContactGrowthOptions.from_options(options)

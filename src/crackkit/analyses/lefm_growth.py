@@ -23,7 +23,7 @@ from __future__ import annotations
 
 import math
 import time
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass
 from typing import Callable
 
 import numpy as np
@@ -39,70 +39,45 @@ from ..io.runfiles import check_out, summary_on_stop
 from ..io.writer import plot_run
 from ..fracture.tip import TipState
 from ..fracture.tipstate import tip_states
-from ..validate import boolean, integer, number
-from .base import Analysis, RunResult, Stop, recording
+from ..validate import boolean
+from ..protocols import LefmProblem, require
+from .base import Analysis, GrowthCriteriaOptions, RunResult, Stop, option, recording
 
 
 @dataclass(frozen=True)
-class GrowthOptions:
-    """Settings of a growth run (validated by :meth:`checked`)."""
+class GrowthOptions(GrowthCriteriaOptions):
+    """Settings of a growth run (validated by :meth:`checked`, :class:`~crackkit.analyses.base.Options`)."""
 
-    criterion: str = "mts"
-    criteria: tuple = ()
-    criterion_parameters: dict = field(default_factory=dict)
-    da: float | None = None
-    da_relative: bool = False
-    adaptive: bool = False
-    corrector: bool = False
-    steps: int = 10
-    max_length: float | None = None
-    solver: str = "auto"
-    sif_method: str = "interaction"
-    sif_radius: float | None = None
-    fields: bool = True
-    theta_ref_deg: float = 10.0
-    min_fraction: float = 0.25
-    growth_tolerance: float = 0.02
-    elements_per_step: float = 6.0
+    analysis = "lefm-growth"
+
+    da_relative: bool = option(False, doc="da is a fraction of the specimen size")
+    adaptive: bool = option(False, doc="shorter steps where the path turns")
+    corrector: bool = option(False, doc="Heun's predictor-corrector")
+    steps: int = option(10, ge=0, doc="growth steps")
+    max_length: float | None = option(None, kind="float", gt=0.0, doc="stop at this crack length")
+    solver: str = option("auto", doc="linear solver back-end")
+    sif_method: str = option("interaction", choices=("interaction", "dcm"))
+    sif_radius: float | None = option(None, kind="float", gt=0.0)
+    fields: bool = option(True, doc="write the VTU fields")
+    theta_ref_deg: float = option(10.0, gt=0.0, doc="adaptive: the kink of a full step")
+    min_fraction: float = option(0.25, gt=0.0, le=1.0, doc="adaptive: the shortest step, a fraction of da")
+    growth_tolerance: float = option(0.02, ge=0.0, doc="tips within this of the lowest load factor grow")
+    elements_per_step: float = option(6.0, gt=0.0, doc="elements along one increment at the tip")
 
     @classmethod
-    def from_run(cls, *, criterion: str | None = None, criteria=(), criterion_parameters: dict | None = None,
-                 steps: int | None = None, **options) -> "GrowthOptions":
+    def from_run(cls, **options) -> "GrowthOptions":
         """The options of a run (keywords of :func:`crackkit.api.run`), checked.
 
         ``criterion`` defaults to ``mts``, ``steps`` to 10; an option that is
-        not a field raises :class:`TypeError` naming it.
+        not a field raises :class:`~crackkit.errors.OptionError` (a
+        :class:`TypeError`) naming it.
         """
-        unknown = sorted(set(options) - set(cls.__dataclass_fields__))
-        if unknown:
-            raise TypeError(f"a LEFM growth run got unexpected options: {unknown}")
-        return cls(criterion=criterion or "mts", criteria=tuple(criteria or ()),
-                   criterion_parameters=dict(criterion_parameters or {}), steps=10 if steps is None else steps,
-                   **options).checked()
+        return cls.from_options(options)
 
-    def checked(self) -> "GrowthOptions":
-        from ..registry import installed_components as components
-
-        comps = components()
-        comps.criteria.get(self.criterion)
-        crit = tuple(dict.fromkeys((self.criterion, *self.criteria)))
-        for c in crit:
-            comps.criteria.get(c)
-        da = None if self.da is None else number("da", self.da, gt=0.0)
-        if self.da_relative and da is not None and not da < 1:
-            raise ParameterError("da", da, "a fraction of the specimen size < 1 with da_relative")
-        return replace(
-            self, criteria=crit, da=da, da_relative=boolean("da_relative", self.da_relative),
-            adaptive=boolean("adaptive", self.adaptive), corrector=boolean("corrector", self.corrector),
-            steps=integer("steps", self.steps, ge=0),
-            max_length=None if self.max_length is None else number("max_length", self.max_length, gt=0.0),
-            sif_method=self.sif_method if self.sif_method in ("interaction", "dcm")
-            else _bad("sif_method", self.sif_method, "interaction or dcm"),
-            fields=boolean("fields", self.fields))
-
-
-def _bad(key, value, allowed):
-    raise ParameterError(key, value, allowed)
+    def check(self) -> None:
+        """``da`` with ``da_relative`` is a fraction below 1."""
+        if self.da_relative and self.da is not None and not self.da < 1:
+            raise ParameterError("da", self.da, "a fraction of the specimen size < 1 with da_relative")
 
 
 @dataclass
@@ -166,6 +141,7 @@ def grow(problem, options: GrowthOptions, *, writer: RunWriter | None = None,
     progress : callable, optional
         ``progress(step, total, message)``.
     """
+    require(problem, LefmProblem, "lefm-growth")
     opts = options.checked()
     params = dict(opts.criterion_parameters)
     crits = make_criteria(opts.criteria, params)
@@ -222,8 +198,9 @@ def grow(problem, options: GrowthOptions, *, writer: RunWriter | None = None,
                 row.update({"sif_valid": bool(getattr(k, "valid", True)), "sif_reason": getattr(k, "reason", "")})
                 row.update({"dofs": sol.dofs, **{f"t_{k}": v for k, v in sol.timings.items()}})
                 rows.append(row)
-            if hasattr(problem, "load_measure"):
-                F, d = problem.load_measure(sol)
+            measured = problem.load_measure(sol)
+            if measured is not None:
+                F, d = measured
                 lmin = float(np.min(lam)) if np.isfinite(np.min(lam)) else float("nan")
                 for row in rows:
                     row["force"], row["displacement"] = lmin * F, lmin * d
@@ -323,6 +300,7 @@ class LefmGrowthAnalysis(Analysis):
     """``analysis = "lefm-growth"`` (the default): quasi-static LEFM growth with remeshing."""
 
     name = "lefm-growth"
+    problem_type = LefmProblem
 
     def check(self, **options) -> None:
         """Validate the run options before the output folder is touched (:meth:`GrowthOptions.from_run`)."""

@@ -8,7 +8,8 @@ Newton with load stepping and cut-back taking the load factor from 0 to 1.
 The mesh is the problem's ``continuum_mesh() -> (skfem mesh with named
 boundaries, {point name: vertex})`` if it has one, else the gmsh mesh of its
 domain and cracks (:func:`crackkit.mesh.build_mesh` with its
-``mesh_controls()``). Optional problem hooks: ``static_summary(result) -> dict``
+``mesh_controls()``); the problem is a :class:`crackkit.protocols.StaticProblem`.
+Optional problem hooks (defaults in :class:`~crackkit.problems.base.Problem`): ``static_summary(result) -> dict``
 adds problem-specific results (the cantilever's tip deflection and beam
 theory); the parameters ``element`` (``"P2"``/``"P1"``) and ``load_steps``.
 
@@ -24,6 +25,7 @@ from typing import Any
 
 import numpy as np
 
+from ..protocols import StaticProblem, require
 from .base import Analysis, RunResult
 from ..fem.conditions import apply_boundary_conditions
 from ..io.run_writer import RunWriter
@@ -54,8 +56,9 @@ class StaticResult(RunResult):
 
 
 def _mesh_of(problem):
-    if hasattr(problem, "continuum_mesh"):
-        return problem.continuum_mesh()
+    given = problem.continuum_mesh()
+    if given is not None:
+        return given
     from ..mesh import build_mesh
 
     cm = build_mesh(problem.domain(), problem.cracks(), **problem.mesh_controls())
@@ -145,6 +148,7 @@ def static_analysis(problem, *, out=None, progress=None, fields: bool = True, st
         ones are listed in the summary as ``ignored_options``.
     """
     t0 = time.perf_counter()
+    require(problem, StaticProblem, "static")
     fields = boolean("fields", fields)
     if progress:
         progress(0, 1, "solving")
@@ -156,7 +160,7 @@ def static_analysis(problem, *, out=None, progress=None, fields: bool = True, st
     info: dict[str, Any] = {
         "formulation": res.formulation,
         "large_deformation": res.large_deformation,
-        "material": getattr(problem, "params", {}).get("material"),
+        "material": problem.params.get("material"),
         "solved_material": model.material.name,
         "element": model.element,
         "dofs": res.dofs,
@@ -170,8 +174,7 @@ def static_analysis(problem, *, out=None, progress=None, fields: bool = True, st
         "strain_energy": res.strain_energy,
         "notes": list(res.notes),
     }
-    if hasattr(problem, "static_summary"):
-        info.update(problem.static_summary(res))
+    info.update(problem.static_summary(res))
     if ignored:
         info["ignored_options"] = ignored
     writer = RunWriter.open(out, fields=fields)
@@ -196,4 +199,5 @@ class StaticAnalysis(Analysis):
     """``analysis = "static"``: one (nonlinear) continuum solve."""
 
     name = "static"
+    problem_type = StaticProblem
     run = staticmethod(static_analysis)

@@ -94,7 +94,8 @@ def run(problem: str | Any, *, criterion: str | None = None, criteria: Sequence[
     plots of what it has, then raises.
     """
     prob = make_problem(problem, parameters)
-    analysis = analysis_for(getattr(prob, "analysis", "lefm-growth"))
+    analysis = analysis_for(getattr(prob, "analysis", "lefm-growth"))  # a plug-in's object may not say: LEFM
+    analysis.check_problem(prob)  # one line naming what the problem must define, before out is touched
     given = {"criterion": criterion, "criteria": tuple(criteria) or None, "criterion_parameters": criterion_parameters,
              "da": da, "da_relative": da_relative, "adaptive": adaptive, "corrector": corrector, "steps": steps,
              "max_length": max_length, "solver": solver, "sif_method": sif_method, "sif_radius": sif_radius,

@@ -93,9 +93,10 @@ def cmd_sif(args) -> int:
         out.update({"K_I": tips[0]["K_I"], "K_II": tips[0]["K_II"], "J": tips[0]["J"]})
     out["valid"] = all(t["valid"] for t in tips)  # every tip's SIF domain fits (warnings on stderr if not)
     out["reason"] = "; ".join(f"tip {i}: {t['reason']}" for i, t in enumerate(tips) if not t["valid"])
-    if hasattr(problem, "reference_K"):
-        out["reference"] = dict(zip(("K_I", "K_II"), problem.reference_K()))
-        why = problem.reference_validity() if hasattr(problem, "reference_validity") else ""
+    reference = problem.reference_K()
+    if reference is not None:
+        out["reference"] = dict(zip(("K_I", "K_II"), reference))
+        why = problem.reference_validity()
         out["reference"].update(valid=not why, reason=why)
         if why:
             import warnings

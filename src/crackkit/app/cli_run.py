@@ -136,11 +136,13 @@ def cmd_run(args) -> int:
     name, problem = build_problem(args.problem, cfg, parse_set(args.set))
     kw = _options(args, cfg)
     out = args.out or cfg.get("out") or str(default_out(name))
-    from ..analyses.base import get_analysis
+    from ..analyses.base import analysis_for
     from ..io.runfiles import summary_on_stop
 
-    kind = getattr(problem, "analysis", "lefm-growth")
-    analysis = get_analysis(kind)
+    kind = getattr(problem, "analysis", "lefm-growth")  # a plug-in's object may not say: LEFM
+    checker = analysis_for(kind)
+    checker.check_problem(problem)  # one line naming what the problem must define, before out is touched
+    analysis = checker.run
     if kind == "lefm-growth":
         # validate everything before any work starts
         from ..analyses.lefm_growth import GrowthOptions

@@ -26,20 +26,19 @@ around the cohesive tip and picks the direction of the next segment:
   result is the far-field K.
 
 The criteria are created by :func:`crackkit.fracture.criteria.make_criteria`. The
-cohesive analysis defaults to ``source="k"``: on the inclined-crack benchmark
-the field forms at ``r_c`` (a few cohesive elements) read the T-stress as well
-as K and the minimum of the sampled strain energy density is shallow (MSED in
-field form gave -19.6 and -34.4 deg at the two symmetric tips, MTS -39.1 and
--36.6 deg, against -40.3 and -43.0 deg of LEFM), while K from the interaction
-integral gives the LEFM kinks within 0.5 deg.
+cohesive analysis defaults to ``source="k"``: the field forms at ``r_c`` (a few
+cohesive elements) read the T-stress as well as K, and the minimum of the
+sampled strain energy density is shallow, while K from the interaction
+integral gives the LEFM kinks (measured figures: ``docs/cohesive.md``,
+section 6).
 
 ``cohesive_tip_state(..., sif_method="fit")`` reads K_I, K_II instead from a
 least-squares fit of Williams' expansion (with Laurent terms) to the
 displacements in an annulus beyond the cohesive zone
 (:func:`crackkit.fracture.tipstate.fit_radii` of the :func:`cohesive_length`,
 :func:`crackkit.fracture.tipfit.fit_williams`), which needs no traction-free faces
-inside it: on ``cohesive-inclined`` (beta 30 and 45 deg) its MTS, MSED and
-MERR kinks agree with LEFM within 0.02 deg at both tips.
+inside it; its kinks on ``cohesive-inclined`` are in ``docs/cohesive.md``,
+section 6.
 """
 from __future__ import annotations
 

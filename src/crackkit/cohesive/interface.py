@@ -12,7 +12,8 @@ expressed in the local frame ``(n, t)``::
 ``n = (-t_y, t_x)`` is ``t`` turned by +90 degrees: **the '+' face must be the
 face on the left** when walking from vertex 0 to vertex 1 (so that ``n``
 points from the '-' into the '+' side and a positive ``delta_n`` is an
-opening). :meth:`CohesiveInterface.from_skfem` orients the segments itself.
+opening). :meth:`CohesiveInterface.from_skfem` orients the segments itself
+(:mod:`crackkit.cohesive.pairing`).
 
 Node order within a segment is (vertex 0, vertex 1[, mid-node]) as in
 scikit-fem. The local DOF order of a segment is
@@ -20,13 +21,8 @@ scikit-fem. The local DOF order of a segment is
 
 Quadrature
 ----------
-``"lobatto"`` (default; Gauss-Lobatto, nodal integration for ``n_points =
-nne``: the trapezoidal rule for P1 and Simpson's rule for P2) and
-``"newton-cotes"`` (closed Newton-Cotes, equally spaced points; the same rules
-as Lobatto for 2 and 3 points) put the integration points on the nodes, which
-decouples the nodal pairs and avoids the spurious traction oscillations that
-Gauss integration produces with a stiff initial cohesive stiffness
-(Schellekens & de Borst 1993). ``"gauss"`` (Gauss-Legendre) is available.
+``"lobatto"`` (default; nodal integration), ``"newton-cotes"`` or ``"gauss"``:
+see :mod:`crackkit.cohesive.quadrature`.
 
 Frame
 -----
@@ -35,6 +31,13 @@ geometry. ``frame="current"``: from the current mid-surface
 ``X + (u+ + u-) / 2``; the tangent matrix then includes the derivative of the
 frame (geometric terms) and is still consistent. Tractions are per unit
 reference length (times ``thickness``) in both cases.
+
+This module is the interface element itself (kinematics, the integration of
+the tractions into forces and tangents, energies, arc lengths along its
+chain); the pairing of the faces is :mod:`crackkit.cohesive.pairing`, the
+quadrature :mod:`crackkit.cohesive.quadrature`, and the transfer of history by
+arc length :mod:`crackkit.cohesive.arclength`, whose public names are
+re-exported here.
 """
 from __future__ import annotations
 
@@ -44,72 +47,18 @@ import numpy as np
 import scipy.sparse as sp
 
 from ..errors import GeometryError, ParameterError
+from ..registry import installed_components
 from ..validate import choice, integer, number
+from .arclength import project_on_polyline, transfer_state
 from .base import State, check_law
+from .pairing import pair_facets, pair_nodes
+from .quadrature import QUADRATURES, line_shape, quadrature_rule
 
-QUADRATURES = ("lobatto", "newton-cotes", "gauss")
+__all__ = ["CohesiveInterface", "FRAMES", "QUADRATURES", "quadrature_rule", "line_shape", "transfer_state",
+           "project_on_polyline"]
+
+#: Where the local frame of :class:`CohesiveInterface` comes from.
 FRAMES = ("reference", "current")
-
-
-# ---------------------------------------------------------------------------------
-# quadrature and shape functions
-# ---------------------------------------------------------------------------------
-def quadrature_rule(kind: str = "lobatto", n: int = 2) -> tuple[np.ndarray, np.ndarray]:
-    """Points and weights on [-1, 1].
-
-    Parameters
-    ----------
-    kind : {"lobatto", "newton-cotes", "gauss"}
-        Gauss-Lobatto (end points included), closed Newton-Cotes, or
-        Gauss-Legendre.
-    n : int
-        Number of points (>= 2 for Lobatto and Newton-Cotes, which has at most
-        7 points to keep positive weights; >= 1 for Gauss).
-
-    Returns
-    -------
-    xi, w : ndarray
-        Points (increasing) and weights, ``sum(w) == 2``.
-    """
-    kind = choice("quadrature", kind, QUADRATURES)
-    if kind == "gauss":
-        n = integer("n_points", n, ge=1)
-        xi, w = np.polynomial.legendre.leggauss(n)
-        return xi, w
-    n = integer("n_points", n, ge=2)
-    if kind == "newton-cotes":
-        if n > 7:
-            raise ParameterError("n_points", n, "2 to 7 for Newton-Cotes (higher orders have negative weights)")
-        xi = np.linspace(-1.0, 1.0, n)
-        k = np.arange(n)
-        V = xi[None, :] ** k[:, None]
-        moments = np.where(k % 2 == 0, 2.0 / (k + 1.0), 0.0)
-        w = np.linalg.solve(V, moments)
-        return xi, w
-    # Gauss-Lobatto: end points and the roots of P'_{n-1}
-    P = np.polynomial.legendre.Legendre.basis(n - 1)
-    inner = np.sort(P.deriv().roots().real) if n > 2 else np.zeros(0)
-    xi = np.concatenate([[-1.0], inner, [1.0]])
-    w = 2.0 / (n * (n - 1) * P(xi) ** 2)
-    return xi, w
-
-
-def line_shape(order: int, xi: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Shape functions and derivatives of a 2-node (order 1) or 3-node (order 2) line.
-
-    Nodes at ``xi = -1, 1`` (and 0 for the mid-node). Returns ``N, dN`` of
-    shape ``(nne,) + xi.shape``.
-    """
-    xi = np.asarray(xi, dtype=float)
-    if order == 1:
-        N = np.stack([(1.0 - xi) / 2.0, (1.0 + xi) / 2.0])
-        dN = np.stack([np.full_like(xi, -0.5), np.full_like(xi, 0.5)])
-    elif order == 2:
-        N = np.stack([xi * (xi - 1.0) / 2.0, xi * (xi + 1.0) / 2.0, 1.0 - xi * xi])
-        dN = np.stack([xi - 0.5, xi + 0.5, -2.0 * xi])
-    else:
-        raise ParameterError("order", order, "1 or 2")
-    return N, dN
 
 
 def _sandwich(L: np.ndarray, M: np.ndarray, R: np.ndarray, w: np.ndarray) -> np.ndarray:
@@ -119,114 +68,6 @@ def _sandwich(L: np.ndarray, M: np.ndarray, R: np.ndarray, w: np.ndarray) -> np.
     Lt = L.transpose(2, 1, 0, 3).reshape(s, j, a * q)
     MRt = MR.transpose(2, 0, 3, 1).reshape(s, a * q, MR.shape[1])
     return Lt @ MRt
-
-
-# ---------------------------------------------------------------------------------
-# state transfer by arc length
-# ---------------------------------------------------------------------------------
-def transfer_state(old_s: Any, old_state: Mapping[str, Any], new_s: Any, *, method: str = "linear",
-                   new_state: Mapping[str, Any] | None = None,
-                   extent: tuple[float, float] | None = None) -> State:
-    """Carry history arrays from old to new points by arc length along the path.
-
-    Parameters
-    ----------
-    old_s : array_like
-        Arc-length coordinates of the old quadrature points (any shape).
-    old_state : mapping of str to array_like
-        Old history arrays, each of ``old_s``'s shape.
-    new_s : array_like
-        Arc-length coordinates of the new points.
-    method : {"linear", "nearest", "max"}
-        Linear interpolation, value of the nearest old point, or the larger of
-        the two old points bracketing the new one (conservative: never below
-        either neighbour). Where old points coincide (shared nodes of
-        Lobatto rules) their largest value is used.
-    new_state : mapping, optional
-        History the new points already have; the result is the point-wise
-        maximum of it and the transferred one, so damage never decreases.
-    extent : (float, float), optional
-        Arc-length range the old interface covered (default: that of its
-        points). New points inside it beyond the first/last old point take the
-        end value; points outside it are virgin (zero) -- the crack's new
-        extension carries no damage.
-
-    Returns
-    -------
-    dict of str to ndarray
-        History arrays of ``new_s``'s shape.
-
-    Notes
-    -----
-    Every history variable is assumed non-decreasing and zero when virgin (the
-    contract of :mod:`crackkit.cohesive.base`), so that interpolation between
-    admissible states and the maximum with ``new_state`` are admissible.
-    """
-    method = choice("method", method, ("linear", "nearest", "max"))
-    old_s = np.asarray(old_s, dtype=float)
-    new_s = np.asarray(new_s, dtype=float)
-    flat_old = old_s.ravel()
-    flat_new = new_s.ravel()
-    order = np.argsort(flat_old, kind="stable")
-    s_sorted = flat_old[order]
-    if s_sorted.size == 0:
-        raise ParameterError("old_s", old_s, "at least one old point")
-    span = max(float(s_sorted[-1] - s_sorted[0]), 1.0)
-    tol = 1e-9 * span
-    # group coincident points
-    new_group = np.concatenate([[True], np.diff(s_sorted) > tol])
-    starts = np.flatnonzero(new_group)
-    us = s_sorted[starts]
-    lo, hi = (us[0], us[-1]) if extent is None else (float(extent[0]), float(extent[1]))
-    inside = (flat_new >= lo - tol) & (flat_new <= hi + tol)
-
-    idx = np.searchsorted(us, flat_new, side="left")
-    i_right = np.clip(idx, 0, us.size - 1)
-    i_left = np.clip(idx - 1, 0, us.size - 1)
-    hit = np.abs(us[i_right] - flat_new) <= tol
-    result: State = {}
-    for key, values in old_state.items():
-        v = np.asarray(values, dtype=float)
-        if v.shape != old_s.shape:
-            raise ParameterError(f"old_state[{key!r}]", v.shape, f"an array of old_s's shape {old_s.shape}")
-        uv = np.maximum.reduceat(v.ravel()[order], starts)
-        if method == "linear":
-            out = np.interp(flat_new, us, uv)
-        elif method == "nearest":
-            closer_left = np.abs(flat_new - us[i_left]) <= np.abs(us[i_right] - flat_new)
-            out = np.where(closer_left, uv[i_left], uv[i_right])
-        else:
-            out = np.where(hit, uv[i_right], np.maximum(uv[i_left], uv[i_right]))
-        out = np.where(inside, out, 0.0)
-        if new_state is not None and key in new_state:
-            out = np.maximum(out, np.broadcast_to(np.asarray(new_state[key], dtype=float), new_s.shape).ravel())
-        result[key] = out.reshape(new_s.shape)
-    return result
-
-
-def project_on_polyline(points: np.ndarray, path: np.ndarray, chunk: int = 4096) -> np.ndarray:
-    """Arc length of the closest point of the polyline ``path`` (2, P) to each of ``points`` (2, ...)."""
-    path = np.asarray(path, dtype=float)
-    if path.ndim != 2 or path.shape[0] != 2 or path.shape[1] < 2:
-        raise ParameterError("path", getattr(path, "shape", path), "an array of shape (2, npoints >= 2)")
-    pts = np.asarray(points, dtype=float)
-    shape = pts.shape[1:]
-    pts = pts.reshape(2, -1)
-    a = path[:, :-1]
-    d = np.diff(path, axis=1)
-    L = np.hypot(d[0], d[1])
-    s0 = np.concatenate([[0.0], np.cumsum(L)])[:-1]
-    L2 = np.where(L > 0, L * L, 1.0)
-    out = np.empty(pts.shape[1])
-    for start in range(0, pts.shape[1], chunk):  # chunks bound the (M, P) temporaries
-        p = pts[:, start:start + chunk]
-        rx = p[0][:, None] - a[0][None, :]
-        ry = p[1][:, None] - a[1][None, :]
-        lam = np.clip((rx * d[0] + ry * d[1]) / L2, 0.0, 1.0)
-        dist2 = (rx - lam * d[0]) ** 2 + (ry - lam * d[1]) ** 2
-        j = np.argmin(dist2, axis=1)
-        out[start:start + chunk] = s0[j] + lam[np.arange(j.size), j] * L[j]
-    return out.reshape(shape)
 
 
 # ---------------------------------------------------------------------------------
@@ -287,9 +128,7 @@ class CohesiveInterface:
         if self.order != inferred:
             raise ParameterError("order", order, f"{inferred} for segments of {nne} nodes")
         if isinstance(law, str):
-            from ..registry import installed_components as components
-
-            law = components().cohesive_laws.create(law)
+            law = installed_components().cohesive_laws.create(law)
         check_law(law)
         self.law = law
         self.frame = choice("frame", frame, FRAMES)
@@ -349,18 +188,9 @@ class CohesiveInterface:
         law, **kwargs
             As for the constructor; ``ndofs`` defaults to ``node_dofs.max() + 1``.
         """
-        x = np.asarray(x, dtype=float)
-        cp = np.asarray(conn_plus)
-        cm = np.asarray(conn_minus)
-        nd = np.asarray(node_dofs)
-        if cp.shape != cm.shape or cp.ndim != 2:
-            raise ParameterError("conn_minus", cm.shape, f"an array of conn_plus's shape {cp.shape}")
-        gap = np.hypot(*(x[:, cp] - x[:, cm]))
-        size = np.hypot(*(x[:, cp[1]] - x[:, cp[0]]))
-        if np.any(gap > 1e-8 * size[None, :]):
-            raise GeometryError("paired '+' and '-' nodes must coincide in the reference configuration")
-        kwargs.setdefault("ndofs", int(nd.max()) + 1)
-        return cls(x[:, cp], nd[:, cp], nd[:, cm], law, **kwargs)
+        X, dplus, dminus, ndofs = pair_nodes(x, conn_plus, conn_minus, node_dofs)
+        kwargs.setdefault("ndofs", ndofs)
+        return cls(X, dplus, dminus, law, **kwargs)
 
     @classmethod
     def from_skfem(cls, basis: Any, facets_plus: Any, facets_minus: Any, law: Any,
@@ -382,43 +212,11 @@ class CohesiveInterface:
         The '-' facet's vertices are matched to the '+' facet's by coordinates,
         and each pair is oriented so that the element of the '+' facet lies on
         the left of vertex 0 -> vertex 1 (see the module documentation).
-        Facets are straight: the mid-node is the midpoint.
+        Facets are straight: the mid-node is the midpoint
+        (:func:`crackkit.cohesive.pairing.pair_facets`).
         """
-        mesh = basis.mesh
-        fp = np.asarray(facets_plus, dtype=np.int64).ravel()
-        fm = np.asarray(facets_minus, dtype=np.int64).ravel()
-        if fp.shape != fm.shape:
-            raise ParameterError("facets_minus", fm.shape, f"as many facets as facets_plus ({fp.size})")
-        nodal = np.asarray(basis.nodal_dofs)
-        facet = np.asarray(basis.facet_dofs)
-        if nodal.shape[0] != 2 or facet.shape[0] not in (0, 2) or mesh.p.shape[0] != 2:
-            raise ParameterError("basis", type(basis.elem).__name__,
-                                 "a 2D vector basis of P1 or P2 Lagrange triangles")
-        if np.asarray(basis.interior_dofs).size:
-            raise ParameterError("basis", type(basis.elem).__name__, "a vector P1 or P2 basis (no interior DOFs)")
-        p = mesh.p
-        vp = mesh.facets[:, fp].copy()
-        vm = mesh.facets[:, fm].copy()
-        direct = np.hypot(*(p[:, vp[0]] - p[:, vm[0]]))
-        crossed = np.hypot(*(p[:, vp[0]] - p[:, vm[1]]))
-        swap = crossed < direct
-        vm[:, swap] = vm[::-1, swap]
-        elem = mesh.f2t[0, fp]
-        centroid = p[:, mesh.t[:, elem]].mean(axis=1)
-        tang = p[:, vp[1]] - p[:, vp[0]]
-        mid = 0.5 * (p[:, vp[0]] + p[:, vp[1]])
-        left = (-tang[1]) * (centroid[0] - mid[0]) + tang[0] * (centroid[1] - mid[1])
-        flip = left < 0
-        vp[:, flip] = vp[::-1, flip]
-        vm[:, flip] = vm[::-1, flip]
-        X = p[:, vp]  # (2, 2, nseg)
-        dplus = nodal[:, vp]
-        dminus = nodal[:, vm]
-        if facet.shape[0] == 2:
-            X = np.concatenate([X, 0.5 * (X[:, :1] + X[:, 1:2])], axis=1)
-            dplus = np.concatenate([dplus, facet[:, fp][:, None, :]], axis=1)
-            dminus = np.concatenate([dminus, facet[:, fm][:, None, :]], axis=1)
-        kwargs.setdefault("ndofs", int(basis.N))
+        X, dplus, dminus, ndofs = pair_facets(basis, facets_plus, facets_minus)
+        kwargs.setdefault("ndofs", ndofs)
         return cls(X, dplus, dminus, law, **kwargs)
 
     # -- kinematics -----------------------------------------------------------------------

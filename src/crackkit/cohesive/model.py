@@ -3,7 +3,7 @@
 :class:`CohesiveModel` couples the P2 small-strain bulk of :mod:`crackkit.fracture.lefm`
 with one :class:`~crackkit.cohesive.interface.CohesiveInterface` per crack on
 the crack faces outside the crack's traction-free part, and provides what the
-generic Newton solver (:class:`crackkit.solvers.nonlinear.NewtonSolver`)
+generic Newton solver (:class:`crackkit.nonlinear.NewtonSolver`)
 needs: ``residual_and_tangent(u, state, increment, tangent)`` with the
 sparsity pattern of bulk plus interfaces built once per mesh (the cohesive
 element matrices are scattered into it directly), the prescribed DOFs of the
@@ -208,7 +208,7 @@ class CohesiveModel:
     def __init__(self, cmesh: CrackMesh, material: Any, law: Any, cracks: Sequence[CohesiveCrack], bcs: list,
                  *, thickness: float = 1.0, order: int = 2, quadrature: str = "lobatto", viscosity: float = 0.0):
         self.cmesh = cmesh
-        self.material = material.linearized() if hasattr(material, "linearized") else material
+        self.material = material.linearized()
         self.law = law
         self.cracks = list(cracks)
         if len(self.cracks) != len(cmesh.cracks):
@@ -315,7 +315,7 @@ class CohesiveModel:
     def residual_and_tangent(self, u: np.ndarray, state: State, increment: Any = None, tangent: bool = True):
         """Internal force, tangent (fixed pattern) and trial history at ``u``.
 
-        ``increment`` (:class:`crackkit.solvers.nonlinear.Increment`) supplies the
+        ``increment`` (:class:`crackkit.nonlinear.Increment`) supplies the
         pseudo-time step and the converged displacement for the viscous term.
         ``tangent``: True (consistent), False (none) or ``"secant"`` (the laws'
         secant: every point on its unloading line through the trial history;

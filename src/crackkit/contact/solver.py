@@ -35,6 +35,7 @@ import numpy as np
 import scipy.sparse as sp
 
 from ..errors import ParameterError, SolverError
+from ..nonlinear import KeptFactorization, Reducer
 from .bodies import Body, MultiBody, RigidSurface
 from .segment import ContactPair, assemble_pairs
 
@@ -115,7 +116,7 @@ class ContactSetup:
 
 def _modulus(body: Body) -> float:
     m = body.material
-    lin = m.linearized() if hasattr(m, "linearized") else m
+    lin = m.linearized()
     return float(lin.E / (1 - lin.nu**2))
 
 
@@ -337,33 +338,21 @@ def _solve_free(model: ContactModel, K: sp.spmatrix, free: np.ndarray, b: np.nda
 
     The free-DOF submatrix is gathered by a cached index map while the
     sparsity pattern of ``K`` and the free set stay the same
-    (:class:`crackkit.solvers.nonlinear._Reducer`), and the factorisation is
-    kept on the model between iterations and steps: PARDISO refactorises on
+    (:class:`crackkit.nonlinear.Reducer`), and the factorisation is kept on the
+    model between iterations and steps (:class:`crackkit.nonlinear.KeptFactorization`,
+    the one of the Newton of :mod:`crackkit.nonlinear`): PARDISO refactorises on
     the same pattern without a new ordering and symbolic analysis
-    (:meth:`crackkit.solvers.linear.Factorization.refactor`, which detects a
-    changed pattern -- contact pairs becoming active -- and analyses again).
+    (:meth:`crackkit.linalg.Factorization.refactor`, which detects a changed
+    pattern -- contact pairs becoming active -- and analyses again).
     """
-    from ..solvers.linear import factorize
-    from ..solvers.nonlinear import _Reducer
-
     cache = model.__dict__.setdefault("_linear_cache", {})
     red = cache.get("reducer")
     if red is None or red.free.size != free.size or red.n != K.shape[0] or not np.array_equal(red.free, free):
-        red = cache["reducer"] = _Reducer(free, K.shape[0])
-    A = red.reduce(K)
-    key = (backend, symmetric)
-    fac = cache.get("fac")
-    if fac is not None and cache.get("key") == key and fac.shape == A.shape:
-        try:
-            fac.refactor(A)
-        except SolverError:
-            cache.pop("fac", None)
-            raise
-    else:
-        if fac is not None:
-            fac.close()
-        cache["fac"] = fac = factorize(A, backend=backend, symmetric=symmetric, check=False)
-        cache["key"] = key
+        red = cache["reducer"] = Reducer(free, K.shape[0])
+    kept = cache.get("kept")
+    if kept is None:
+        kept = cache["kept"] = KeptFactorization()
+    fac = kept.factor(red.reduce(K), backend=backend, symmetric=symmetric, check=False)
     return fac.solve(b)
 
 

@@ -103,7 +103,7 @@ def resolve_material(material: Any, large_deformation: bool) -> tuple[Any, str]:
 
 def _poisson_ratio(material: Any) -> float | None:
     nu = getattr(material, "nu", None)
-    if nu is None and hasattr(material, "linearized"):
+    if nu is None:
         nu = getattr(material.linearized(), "nu", None)
     return None if nu is None else float(nu)
 

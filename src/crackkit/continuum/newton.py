@@ -1,4 +1,13 @@
-"""Newton-Raphson with load stepping and automatic cut-back for :class:`ContinuumModel`."""
+"""Newton-Raphson with load stepping and automatic cut-back for :class:`ContinuumModel`.
+
+The iteration is the one Newton of :mod:`crackkit.nonlinear` (the kept,
+refactorised factorisation; the stepper's cut-back and regrowth): the
+:class:`ContinuumSystem` adapter presents a :class:`ContinuumModel` as a
+:class:`~crackkit.nonlinear.protocol.NonlinearModel` (the pressures as the
+secondary DOFs with their own force scale, the absolute assembly of the element
+forces as the reference force of the displacement equations), and
+:func:`solve` keeps its former settings and result.
+"""
 from __future__ import annotations
 
 from dataclasses import dataclass, field
@@ -9,24 +18,24 @@ import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
 from ..errors import SolverError
+from ..linalg import factorize
+from ..nonlinear import NewtonOptions, NewtonSolver, NonlinearSolverError, StepResult
 from ..validate import integer, number
 from .model import ContinuumModel
 
-__all__ = ["solve", "ContinuumResult", "linear_solve"]
+__all__ = ["solve", "ContinuumResult", "ContinuumSystem", "linear_solve"]
 
 
 def linear_solve(A: sp.spmatrix, b: np.ndarray) -> np.ndarray:
     """Solve ``A x = b`` with a sparse direct solver.
 
-    Uses :func:`crackkit.solvers.linear.factorize` (``backend="auto"``) when it
-    is available, else SuperLU. Works for the symmetric indefinite saddle-point
-    systems of the mixed formulation.
+    Uses :func:`crackkit.linalg.factorize` (``backend="auto"``), else SuperLU.
+    Works for the symmetric indefinite saddle-point systems of the mixed
+    formulation.
     """
     try:
-        from ..solvers.linear import factorize
-
         fac = factorize(A, backend="auto", symmetric=True)  # hyperelastic tangents are symmetric
-    except (ImportError, NotImplementedError, AttributeError, TypeError):
+    except (NotImplementedError, AttributeError, TypeError):
         fac = None
     if fac is not None:
         x = np.asarray(fac.solve(b), dtype=float)
@@ -39,6 +48,34 @@ def linear_solve(A: sp.spmatrix, b: np.ndarray) -> np.ndarray:
     if not np.all(np.isfinite(x)):
         raise SolverError("the linear solve produced non-finite values (singular tangent?)")
     return x
+
+
+class ContinuumSystem:
+    """A :class:`ContinuumModel` as a :class:`~crackkit.nonlinear.protocol.NonlinearModel`.
+
+    Parameters
+    ----------
+    model : ContinuumModel
+        The body; it has no history (``state`` is ignored, the trial history
+        is the assembly's ``info``).
+    """
+
+    symmetric_tangent = True
+
+    def __init__(self, model: ContinuumModel) -> None:
+        self.model = model
+        self.ndofs = int(model.ndofs)
+        #: the pressures (mixed formulation), tested against their own scale ``ref_p``
+        self.secondary_dofs = np.arange(model.n_u, self.ndofs)
+
+    def residual_and_tangent(self, x: np.ndarray, state: Any, *, tangent: bool | str = True) -> tuple:
+        """Internal force, tangent and the assembly's reference magnitudes (``info``) at ``x``."""
+        r, K, info = self.model.assemble(x, tangent=tangent is not False)
+        return r, K, info
+
+    def reference_forces(self, info: dict) -> tuple[float, float]:
+        """``(ref_u, ref_p)``: the absolute assembly of the element forces and the pressure-equation scale."""
+        return float(info.get("ref_u", 0.0)), float(max(info.get("ref_p", 0.0), 1e-300))
 
 
 @dataclass
@@ -127,8 +164,11 @@ def solve(model: ContinuumModel, *, steps: int = 1, max_iter: int = 25, rtol: fl
     by a load factor going from 0 to 1 in ``steps`` equal increments. An
     increment whose Newton iterations fail (no convergence in ``max_iter``,
     a non-finite value, an inverted element, a singular tangent) is undone and
-    halved, down to ``min_increment``; after two easy increments the increment
-    grows again by 1.5 (not beyond the initial one) if ``grow``.
+    halved, down to ``min_increment``; after two easy increments (six
+    iterations or fewer) the increment grows again by 1.5 (not beyond the
+    initial one) if ``grow``. The iteration is the one Newton of
+    :mod:`crackkit.nonlinear` (no line search; the factorisation's analysis is
+    reused over the run).
 
     Parameters
     ----------
@@ -140,10 +180,10 @@ def solve(model: ContinuumModel, *, steps: int = 1, max_iter: int = 25, rtol: fl
         Newton iterations per increment.
     rtol, atol : float
         Convergence when the free-dof residual norm is below
-        ``rtol * max(|f_ext|, |f_int|_abs)``, where ``|f_int|_abs`` assembles the
-        absolute element contributions (the round-off floor, which matters for
-        the ill-conditioned displacement formulation at nu -> 1/2), and, mixed,
-        the pressure residual is below ``rtol`` times its scale; or below ``atol``.
+        ``rtol * max(|f_ext|, |f_int|_abs) + atol``, where ``|f_int|_abs``
+        assembles the absolute element contributions (the round-off floor, which
+        matters for the ill-conditioned displacement formulation at nu -> 1/2),
+        and, mixed, the pressure residual is below ``rtol`` times its scale plus ``atol``.
     min_increment : float
         Smallest load-factor increment before giving up.
     grow : bool
@@ -166,10 +206,13 @@ def solve(model: ContinuumModel, *, steps: int = 1, max_iter: int = 25, rtol: fl
     atol = number("atol", atol, ge=0.0)
     min_increment = number("min_increment", min_increment, gt=0.0)
     fixed, fixed_vals = model.prescribed()
-    free = np.setdiff1d(np.arange(model.ndofs), fixed)
-    n_u = model.n_u
-    free_u = free[free < n_u]
-    free_p = free[free >= n_u]
+    d0 = 1.0 / steps
+    options = NewtonOptions(max_iter=max_iter, rtol=rtol, atol=atol, line_search="none", energy_test=False,
+                            divergence=1e300, initial_increment=d0, max_increment=d0,
+                            min_increment=min(min_increment, d0), cutback=0.5, grow=1.5 if grow else 1.0,
+                            easy_iterations=6, easy_streak=2, end_snap=1e-12)
+    newton = NewtonSolver(ContinuumSystem(model), fixed, fixed_vals, model.f_ext, options)
+    order = np.searchsorted(newton.fixed, np.asarray(fixed, dtype=np.int64))  # back to model.prescribed()
 
     x = np.zeros(model.ndofs)
     res = ContinuumResult(model=model, x=x, formulation=model.formulation,
@@ -178,73 +221,26 @@ def solve(model: ContinuumModel, *, steps: int = 1, max_iter: int = 25, rtol: fl
     res.load_factors.append(0.0)
     if record:
         res.history.append(x.copy())
-        res.reactions.append(np.zeros(fixed.size))
+        res.reactions.append(np.zeros(order.size))
 
-    lam = 0.0
-    d_lam0 = 1.0 / steps
-    d_lam = d_lam0
-    easy = 0
-    while lam < 1.0 - 1e-14:
-        target = min(1.0, lam + d_lam)
-        if 1.0 - target < 1e-12:
-            target = 1.0
-        ok, x_new, its, reac, why = _newton(model, x, target, fixed, fixed_vals, free, free_u,
-                                            free_p, max_iter, rtol, atol)
-        if not ok:
-            res.cutbacks += 1
-            d_lam = 0.5 * (target - lam)
-            if d_lam < min_increment:
-                raise SolverError(
-                    f"Newton failed at load factor {target:.6g} (from {lam:.6g}): {why}; the "
-                    f"increment fell below min_increment={min_increment:g} after {res.cutbacks} "
-                    "cut-backs")
-            easy = 0
-            continue
-        x = x_new
-        lam = target
-        res.load_factors.append(lam)
-        res.iterations.append(its)
+    def converged(step: StepResult) -> None:
+        res.load_factors.append(step.lam1)
+        res.iterations.append(step.iterations)
         if record:
-            res.history.append(x.copy())
-            res.reactions.append(reac)
-        easy = easy + 1 if its <= 6 else 0
-        if grow and easy >= 2 and d_lam < d_lam0:
-            d_lam = min(d_lam0, 1.5 * d_lam)
-            easy = 0
-    res.x = x
-    res.strain_energy = model.energy(x)
+            res.history.append(step.u.copy())
+            # the internal forces at the prescribed dofs: residual plus the dead load there
+            res.reactions.append((step.reactions + step.lam1 * newton.f_ext[newton.fixed])[order])
+
+    try:
+        run = newton.run(x, None, 1.0, on_converged=converged)
+    except NonlinearSolverError as err:
+        last = err.last
+        res.cutbacks = err.result.cutbacks  # type: ignore[attr-defined]
+        raise SolverError(
+            f"Newton failed at load factor {last.lam1:.6g} (from {last.lam0:.6g}): {last.message}; the "
+            f"increment fell below min_increment={min_increment:g} after {res.cutbacks} "
+            "cut-backs") from None
+    res.cutbacks = run.cutbacks
+    res.x = run.u
+    res.strain_energy = model.energy(run.u)
     return res
-
-
-def _newton(model, x0, lam, fixed, fixed_vals, free, free_u, free_p, max_iter, rtol, atol):
-    x = x0.copy()
-    x[fixed] = lam * fixed_vals
-    f = lam * model.f_ext
-    fnorm = np.linalg.norm(f[free_u])
-    why = "no convergence"
-    for it in range(max_iter + 1):
-        try:
-            r, K, info = model.assemble(x, tangent=True)
-        except (SolverError, FloatingPointError) as exc:
-            return False, x0, it, None, str(exc)
-        r = r - f
-        if not np.all(np.isfinite(r)):
-            return False, x0, it, None, "non-finite residual"
-        ru = np.linalg.norm(r[free_u])
-        ref_u = max(fnorm, info.get("ref_u", 0.0))
-        ok_u = ru <= rtol * ref_u or ru <= atol
-        ok_p = True
-        if free_p.size:
-            rp = np.linalg.norm(r[free_p])
-            ok_p = rp <= rtol * max(info.get("ref_p", 0.0), 1e-300) or rp <= atol
-        if ok_u and ok_p and it > 0:
-            return True, x, it, (r + f)[fixed].copy(), ""
-        if it == max_iter:
-            break
-        Kff = K[free][:, free]
-        try:
-            dx = linear_solve(Kff, -r[free])
-        except SolverError as exc:
-            return False, x0, it, None, str(exc)
-        x[free] += dx
-    return False, x0, max_iter, None, f"{why} in {max_iter} iterations (residual {ru:.3g})"

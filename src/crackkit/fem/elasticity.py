@@ -35,7 +35,7 @@ import scipy.sparse as sp
 import skfem
 
 from ..errors import GeometryError, ParameterError
-from ..solvers.linear import _upper_with_diagonal as _upper_triangle
+from ..linalg.storage import upper_with_diagonal
 from .pattern import _is_interleaved, _Pattern
 
 __all__ = ["ElasticityAssembler", "stiffness"]
@@ -329,14 +329,14 @@ class ElasticityAssembler:
                         mu: Any = None) -> sp.csr_matrix:
         """The upper triangle of :meth:`stiffness` (diagonal included), CSR.
 
-        What :func:`crackkit.solvers.linear.factorize` with ``upper=True``
+        What :func:`crackkit.linalg.factorize` with ``upper=True``
         takes (PARDISO's symmetric types read only the upper triangle). With
         interleaved DOFs it is assembled directly (about half the entries, no
         full matrix); otherwise it is taken from :meth:`stiffness`.
         """
         pattern = self.pattern
         if not pattern.interleaved:
-            return _upper_triangle(self.stiffness(material, lam=lam, mu=mu))
+            return upper_with_diagonal(self.stiffness(material, lam=lam, mu=mu))
         R = pattern.node_values(*self._pair_values(material, lam, mu), overwrite=True, stacked=False)
         return pattern.upper_matrix(pattern.upper_data(R))
 

@@ -23,7 +23,8 @@ import numpy as np
 import scipy.sparse as sp
 
 from ..errors import ParameterError, SolverError
-from ..solvers.linear import Factorization, _upper_with_diagonal, factorize
+from ..linalg import Factorization, factorize
+from ..linalg.storage import upper_with_diagonal
 
 __all__ = ["solve_upper", "solve_linear", "ConstrainedSolver", "reactions"]
 
@@ -87,7 +88,7 @@ def solve_upper(U: sp.csr_matrix, f: np.ndarray, fixed: Any, values: Any,
     values : float or array_like
         One value per entry of ``fixed``, or a scalar.
     backend : str, optional
-        See :func:`crackkit.solvers.linear.factorize`.
+        See :func:`crackkit.linalg.factorize`.
 
     Returns
     -------
@@ -135,7 +136,7 @@ class ConstrainedSolver:
     fixed : array_like of int
         Prescribed DOFs (sorted and made unique).
     backend : str, optional
-        See :func:`crackkit.solvers.linear.factorize`.
+        See :func:`crackkit.linalg.factorize`.
 
     Attributes
     ----------
@@ -155,7 +156,7 @@ class ConstrainedSolver:
         isfixed = np.zeros(self.N, dtype=bool)
         isfixed[self.fixed] = True
         self.free = np.flatnonzero(~isfixed)
-        U = _upper_with_diagonal(K)                     # new arrays: K is not modified
+        U = upper_with_diagonal(K)                      # new arrays: K is not modified
         mask = _fixed_mask(U, isfixed)
         rows = np.repeat(np.arange(self.N), np.diff(U.indptr))
         #: the entries the elimination removes: the coupling to the prescribed values
@@ -234,7 +235,7 @@ def solve_linear(K: sp.spmatrix, f: np.ndarray, fixed_dofs: Any = None,
         A scalar, or one value per entry of ``fixed_dofs`` (in the given
         order; for duplicates the last value wins).
     backend : str, optional
-        Solver back-end (see :func:`crackkit.solvers.linear.factorize`).
+        Solver back-end (see :func:`crackkit.linalg.factorize`).
 
     Returns
     -------

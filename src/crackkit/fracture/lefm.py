@@ -112,7 +112,7 @@ def formulation_choice(problem, order: int = 2) -> dict:
         P2, as :class:`~crackkit.continuum.ContinuumModel` does), ``path``
         (``"linear"`` or ``"continuum"``) and ``notes``.
     """
-    params = getattr(problem, "params", {})
+    params = problem.params
     large = boolean("large_deformation", params.get("large_deformation", False))
     requested = one_of("formulation", params.get("formulation", "auto"), ("auto", "displacement", "mixed"))
     material = problem.material()
@@ -120,7 +120,7 @@ def formulation_choice(problem, order: int = 2) -> dict:
     notes = [note] if note else []
     formulation = requested
     if requested == "auto":
-        lin = solved.linearized() if hasattr(solved, "linearized") else solved
+        lin = solved.linearized()
         nu = getattr(lin, "nu", None)
         plane = getattr(solved, "plane", "strain")
         mixed = nu is not None and float(nu) > MIXED_NU_THRESHOLD and plane == "strain" and order == 2
@@ -193,7 +193,7 @@ def _solve_continuum(problem, cmesh, basis, bcs, choice, order, timings, t1, sif
     res = newton(model, steps=steps)
     t3 = time.perf_counter()
     timings["solve"] = t3 - t2
-    lin = model.material.linearized() if hasattr(model.material, "linearized") else model.material
+    lin = model.material.linearized()
     pressure = None
     if model.mixed:
         # P1 pressure dofs -> vertex values

@@ -30,7 +30,7 @@ import math
 from dataclasses import dataclass, field
 from typing import Any, Callable, Sequence
 
-from ..errors import ParameterError, did_you_mean
+from ..errors import ParameterError, ProblemError, did_you_mean
 from ..fem.bc import Displacement, PointForce, Traction  # noqa: F401  (public: problem authors import them here)
 from ..geometry import CrackPath, Domain
 from ..registry import constructor_parameters
@@ -102,10 +102,16 @@ def _kind_of(v: Any) -> str:
 class Problem:
     """Base class of problems; validates parameters declared in ``parameters``.
 
-    Subclasses define :meth:`domain`, :meth:`cracks` and
-    :meth:`boundary_conditions`; :meth:`material` builds the material selected
-    by the parameter ``material`` (default ``linear-elastic``, from ``E``,
-    ``nu``, ``plane``).
+    Subclasses define :meth:`domain` (or :meth:`base_domain`), :meth:`cracks`
+    (or :meth:`base_cracks`) and :meth:`boundary_conditions`, and what their
+    analysis requires (:mod:`crackkit.protocols`: ``cohesive_cracks()`` and
+    ``cohesive_law()`` for ``cohesive``, ``contact_setup()`` for ``contact``,
+    ...); :meth:`material` builds the material selected by the parameter
+    ``material`` (default ``linear-elastic``, from ``E``, ``nu``, ``plane``).
+    The optional hooks of the analyses (``load_measure``, ``force_measure``,
+    ``reference``, ``contact_summary``, ...) have their defaults here; a
+    required method that is missing fails with one
+    :class:`~crackkit.errors.ProblemError` naming it.
 
     Parameters
     ----------
@@ -212,13 +218,13 @@ class Problem:
             # E/nu set together with, say, mu and K: accepted when they agree (a problem
             # rebuilt from its own params); otherwise the material reports both sets
             alone = _build_material(cls, mname, {k: v for k, v in kwargs.items() if k not in given})
-            lin = _linear(alone)
+            lin = alone.linearized()
             if all(math.isclose(float(getattr(lin, k, math.nan)), float(kwargs[k]), rel_tol=1e-9, abs_tol=1e-12)
                    for k in given):
                 material = alone
         if material is None:
             material = _build_material(cls, mname, kwargs)
-        lin = _linear(material)
+        lin = material.linearized()
         if alternative:
             for k in ("E", "nu"):
                 if k in own and isinstance(getattr(lin, k, None), (int, float)):
@@ -235,14 +241,96 @@ class Problem:
     def check(self) -> None:
         """Cross-parameter validation (raise ParameterError)."""
 
-    def domain(self) -> Domain:  # pragma: no cover - abstract
-        raise NotImplementedError
+    def domain(self) -> Domain:
+        """The body: :meth:`base_domain` unless a subclass defines it (``MirrorMixin`` mirrors it)."""
+        return self.base_domain()
+
+    def base_domain(self) -> Domain:
+        """The body before any mirroring; define it, or :meth:`domain`.
+
+        Raises
+        ------
+        ProblemError
+            One line naming what to define, when the problem defines neither.
+        """
+        raise ProblemError(f"problem {self.name!r} ({type(self).__name__}) defines no body: define "
+                           "domain() -> Domain (or base_domain(), as the built-in problems do)")
 
     def cracks(self) -> list[CrackPath]:
+        """The initial cracks: :meth:`base_cracks` unless a subclass defines it."""
+        return self.base_cracks()
+
+    def base_cracks(self) -> list[CrackPath]:
+        """The initial cracks before any mirroring (default: none)."""
         return []
 
     def boundary_conditions(self) -> list:
         return []
+
+    # -- optional hooks of the analyses (crackkit.protocols): the defaults ---------
+    #: The analysis that ``crackkit run`` runs (a registered name, see ``crackkit plugins``).
+    analysis: str = "lefm-growth"
+    #: ``cohesive``: the beam-theory force after the peak as a function of the opening, or None.
+    propagation_force: Callable[..., Any] | None = None
+    #: ``contact-growth``: the name of the body whose cracks grow (None: the first body with cohesive interfaces).
+    growing_body: str | None = None
+
+    def load_measure(self, solution: Any) -> tuple[float, float] | None:
+        """``lefm-growth``: the force and displacement at the nominal load (None: no force record)."""
+        return None
+
+    def reference_K(self) -> tuple[float, float] | None:
+        """``crackkit sif``: the handbook ``(K_I, K_II)`` at the nominal load (None: no reference)."""
+        return None
+
+    def reference_validity(self) -> str:
+        """``crackkit sif``: why the reference does not hold for these parameters (``""``: it holds)."""
+        return ""
+
+    @property
+    def thickness(self) -> float:
+        """``cohesive``: the out-of-plane thickness (the parameter ``thickness``, default 1)."""
+        return float(self.params.get("thickness", 1.0))
+
+    def force_measure(self) -> tuple[str, int] | None:
+        """``cohesive``: ``(boundary, component)`` whose reaction is the reported force (None: the norm)."""
+        return None
+
+    def displacement_measure(self, lam: float) -> float:
+        """``cohesive``: the displacement reported at load parameter ``lam`` (default ``lam``)."""
+        return lam
+
+    def reference(self) -> dict:
+        """``cohesive``: reference figures for ``summary.json`` and the plots (default none)."""
+        return {}
+
+    def default_sif_radius(self) -> float | None:
+        """``cohesive``: the interaction-integral radius at a cohesive tip (None: the analysis's rule)."""
+        return None
+
+    def continuum_mesh(self) -> tuple[Any, dict[str, int]] | None:
+        """``static``: ``(skfem mesh with named boundaries, {point: vertex})``, or None for the gmsh mesh."""
+        return None
+
+    def static_summary(self, result: Any) -> dict:
+        """``static``: the problem's own figures for ``summary.json`` (default none)."""
+        return {}
+
+    def contact_summary(self, result: Any) -> dict:
+        """``contact``, ``contact-growth``: the problem's own figures for ``summary.json`` (default none)."""
+        return {}
+
+    def contact_force(self, model: Any) -> float:
+        """``contact-growth``: the force of the record (default nan: none)."""
+        return math.nan
+
+    def contact_displacement(self, t: float) -> float:
+        """``contact-growth``: the displacement of the record at pseudo-time ``t`` (default ``t``)."""
+        return t
+
+    def broken_length(self, body: Any) -> float:
+        """``contact-growth``: the fully broken length of ``body``'s cohesive interfaces."""
+        return float(sum(ci.broken_length() for ci in body.interfaces))
 
     def material(self):
         """The selected material (``linear-elastic`` from ``E``, ``nu``, ``plane`` by default).
@@ -332,10 +420,6 @@ def _coerce_material_value(key: str, value: Any, default: Any) -> Any:
                 return number(key, value)  # raises, naming the key
             return value
     return value
-
-
-def _linear(material: Any) -> Any:
-    return material.linearized() if hasattr(material, "linearized") else material
 
 
 def _build_material(cls: type, name: str, kwargs: dict[str, Any]) -> Any:

@@ -115,8 +115,7 @@ class Cantilever(Problem):
     # -- reference and summary ----------------------------------------------------------------
     def beam_theory(self) -> dict:
         """Timoshenko's tip deflection and its bending and shear parts (small strain)."""
-        lin = self.material()
-        lin = lin.linearized() if hasattr(lin, "linearized") else lin
+        lin = self.material().linearized()
         E, nu = float(lin.E), float(lin.nu)
         plane = getattr(lin, "plane", "strain")
         Ep = E / (1.0 - nu**2) if plane == "strain" else E

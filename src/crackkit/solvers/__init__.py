@@ -1,7 +1,7 @@
-"""Linear solvers: sparse direct back-ends behind :func:`factorize`."""
+"""Solvers. The sparse direct back-ends moved to :mod:`crackkit.linalg` and are re-exported here."""
 from __future__ import annotations
 
-from .linear import (BACKENDS, ENV_VAR, Factorization, available_backends, factorize,
+from ..linalg import (BACKENDS, ENV_VAR, Factorization, available_backends, factorize,
                      resolve_backend, solve)
 
 __all__ = ["BACKENDS", "ENV_VAR", "Factorization", "available_backends", "factorize",

@@ -1,0 +1,126 @@
+"""The linear algebra of one Newton: the free-DOF reduction and the kept, refactorised factorisation.
+
+:class:`Reducer` gathers the free-DOF block of CSR tangents that share one
+sparsity pattern by one cached index map. :class:`KeptFactorization` keeps one
+:class:`~crackkit.linalg.Factorization` across iterations and
+increments and calls its :meth:`~crackkit.linalg.Factorization.refactor`,
+so PARDISO computes the ordering and symbolic analysis once per sparsity
+pattern and only the numerical factorisation afterwards (a changed pattern,
+e.g. contact pairs becoming active, is detected by ``refactor`` and analysed
+again).
+"""
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+import scipy.sparse as sp
+
+from ..errors import ParameterError
+from ..linalg import Factorization, factorize
+
+__all__ = ["Reducer", "KeptFactorization"]
+
+
+class Reducer:
+    """Free-DOF submatrix of CSR matrices sharing one sparsity pattern, by a cached gather.
+
+    Parameters
+    ----------
+    free : ndarray of int
+        The free DOFs (sorted).
+    n : int
+        Size of the full matrices.
+    """
+
+    def __init__(self, free: np.ndarray, n: int) -> None:
+        self.free = free
+        self.n = n
+        self.map = -np.ones(n, dtype=np.int64)
+        self.map[free] = np.arange(free.size)
+        self._indptr = self._indices = self._select = None
+        self._pattern_ref: tuple | None = None
+
+    def _same_pattern(self, K: sp.csr_matrix) -> bool:
+        if self._pattern_ref is None:
+            return False
+        indptr, indices = self._pattern_ref
+        if K.indptr is indptr and K.indices is indices:
+            return True
+        return (K.indptr.shape == indptr.shape and K.indices.shape == indices.shape
+                and np.array_equal(K.indptr, indptr) and np.array_equal(K.indices, indices))
+
+    def reduce(self, K: Any) -> sp.csr_matrix:
+        """The free-DOF block ``K[free][:, free]`` (one gather of the data once the pattern is known)."""
+        K = K.tocsr() if not sp.isspmatrix_csr(K) else K
+        if K.shape != (self.n, self.n):
+            raise ParameterError("K", K.shape, f"a square matrix of size {self.n}")
+        if not K.has_sorted_indices:
+            K = K.sorted_indices()
+        if not self._same_pattern(K):
+            rows = np.repeat(np.arange(self.n), np.diff(K.indptr))
+            rm = self.map[rows]
+            cm = self.map[K.indices]
+            sel = np.flatnonzero((rm >= 0) & (cm >= 0))
+            counts = np.bincount(rm[sel], minlength=self.free.size)
+            self._indptr = np.concatenate([[0], np.cumsum(counts)]).astype(K.indptr.dtype)
+            self._indices = cm[sel].astype(K.indices.dtype)
+            self._select = sel
+            self._pattern_ref = (K.indptr.copy(), K.indices.copy())
+        m = self.free.size
+        return sp.csr_matrix((K.data[self._select], self._indices, self._indptr), shape=(m, m))
+
+
+class KeptFactorization:
+    """One factorisation kept across Newton iterations and increments, refactorised in place.
+
+    Parameters
+    ----------
+    reuse : bool
+        Refactorise the kept factorisation (reusing the ordering and symbolic
+        analysis of an unchanged pattern); False: a fresh factorisation each time.
+
+    Attributes
+    ----------
+    stats : dict
+        ``factorizations`` = ``analyses`` (ordering, symbolic and numerical) +
+        ``refactorizations`` (numerical only).
+    """
+
+    def __init__(self, reuse: bool = True) -> None:
+        self.reuse = bool(reuse)
+        self.stats = {"factorizations": 0, "analyses": 0, "refactorizations": 0}
+        self._fac: Factorization | None = None
+        self._key: tuple | None = None
+
+    def factor(self, A: Any, *, backend: str = "auto", symmetric: bool = True, check: bool = True) -> Factorization:
+        """The factorised ``A``; refactorises the kept one when the settings match.
+
+        The previous factorisation must not be used afterwards (with reuse it is
+        the same object, overwritten; without, it is closed). On a
+        :class:`~crackkit.errors.SolverError` nothing is kept.
+        """
+        self.stats["factorizations"] += 1
+        key = (backend, bool(symmetric), bool(check))
+        fac, self._fac = self._fac, None
+        if fac is not None and (not self.reuse or key != self._key or fac.shape != A.shape):
+            fac.close()
+            fac = None
+        if fac is None:
+            fac = factorize(A, backend=backend, symmetric=symmetric, check=check)
+        else:
+            fac.refactor(A)                      # closes itself if it raises
+        self.stats["refactorizations" if fac.info.get("analysis_reused") else "analyses"] += 1
+        self._fac, self._key = fac, key
+        return fac
+
+    @property
+    def current(self) -> Factorization | None:
+        """The kept factorisation (None before the first and after :meth:`close`)."""
+        return self._fac
+
+    def close(self) -> None:
+        """Release the kept factorisation (if any); the object stays usable."""
+        fac, self._fac = self._fac, None
+        if fac is not None:
+            fac.close()

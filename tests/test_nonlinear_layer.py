@@ -1,0 +1,147 @@
+"""The one nonlinear layer (crackkit.nonlinear): the model protocol, event control, the stepper's hooks."""
+from __future__ import annotations
+
+import numpy as np
+import pytest
+import scipy.sparse as sp
+
+from crackkit.nonlinear import (KeptFactorization, Newton, NewtonOptions, NewtonSolver, NonlinearModel,
+                                NonlinearSolverError, Reducer)
+
+
+class Spring:
+    """``k u = f`` on one free DOF (DOF 0 fixed at zero), optionally with a chattering switch.
+
+    The switch ``s = +-1`` flips at every evaluation unless frozen and adds
+    ``s * eps`` to the residual: without event control the residual never
+    falls below ``eps``.
+    """
+
+    def __init__(self, k: float = 2.0, eps: float = 0.0):
+        self.ndofs = 2
+        self.k, self.eps = k, eps
+        self.s = 1.0
+        self.frozen = False
+        self.flips = 0
+        self.history = 0.0
+
+    def residual_and_tangent(self, u, state, *, tangent=True):
+        if not self.frozen and self.eps:
+            self.s = -self.s
+            self.flips = 1
+        else:
+            self.flips = 0
+        r = np.array([0.0, self.k * u[1] + self.s * self.eps])
+        K = sp.csr_matrix(np.array([[1.0, 0.0], [0.0, self.k]]))
+        return r, (K if tangent is not False else None), {"u": float(u[1])}
+
+    def freeze_events(self, frozen: bool) -> None:
+        self.frozen = frozen
+
+    def events(self, trial) -> int:
+        return self.flips
+
+
+def test_models_satisfy_the_protocol():
+    from crackkit.continuum.newton import ContinuumSystem
+
+    assert isinstance(Spring(), NonlinearModel)
+    assert hasattr(ContinuumSystem, "residual_and_tangent") and hasattr(ContinuumSystem, "reference_forces")
+
+
+def test_linear_spring_converges_in_one_iteration():
+    s = Newton(Spring(), [0], [0.0], f_ext=[0.0, 4.0])
+    st = s.solve(np.zeros(2), None, 0.0, 1.0)
+    assert st.converged and st.iterations == 1
+    assert st.u[1] == pytest.approx(2.0)
+
+
+def test_a_chattering_switch_holds_the_test_hostage_without_event_control():
+    m = Spring(eps=1e-3)
+    st = Newton(m, [0], [0.0], f_ext=[0.0, 4.0], line_search="none", max_iter=15).solve(np.zeros(2), None, 0.0, 1.0)
+    assert not st.converged and st.reason == "max-iterations"
+
+
+def test_event_control_freezes_the_switch_and_accepts_the_frozen_equilibrium():
+    m = Spring(eps=1e-3)
+    s = Newton(m, [0], [0.0], f_ext=[0.0, 4.0], line_search="none", max_iter=15, freeze_after=3, max_thaws=1)
+    st = s.solve(np.zeros(2), None, 0.0, 1.0)
+    assert st.converged and st.frozen and st.thaws == 2
+    assert st.iterations < 15
+    assert abs(st.u[1] - 2.0) <= 1e-3  # the equilibrium of one branch of the switch
+    assert not m.frozen                # released at the end of the increment
+    assert sum(st.events) > 0
+
+
+def test_event_control_releases_a_set_that_settles():
+    """A switch that stops flipping once frozen and released is accepted unfrozen."""
+
+    class Settling(Spring):
+        def freeze_events(self, frozen):
+            if self.frozen and not frozen:  # released once: the switch has settled
+                self.eps = 0.0
+            super().freeze_events(frozen)
+
+    m = Settling(eps=1e-3)
+    st = Newton(m, [0], [0.0], f_ext=[0.0, 4.0], line_search="none", max_iter=15,
+                freeze_after=2).solve(np.zeros(2), None, 0.0, 1.0)
+    assert st.converged and not st.frozen and st.thaws >= 1
+
+
+def test_the_stepper_restores_a_snapshotting_model_before_a_retry():
+    class Failing(Spring):
+        calls = 0
+
+        def residual_and_tangent(self, u, state, *, tangent=True):
+            self.history += 1.0       # history kept on the model, spoilt by every evaluation
+            if u[1] > 1.0 + 1e-12:    # no equilibrium reachable beyond half the load in one increment
+                raise FloatingPointError("out of range")
+            return super().residual_and_tangent(u, state, tangent=tangent)
+
+        def snapshot(self):
+            return self.history
+
+        def restore(self, snap):
+            self.restore_calls = getattr(self, "restore_calls", 0) + 1
+            self.history = snap
+
+    m = Failing()
+    s = NewtonSolver(m, [0], [0.0], f_ext=[0.0, 4.0], initial_increment=1.0, max_increment=1.0, min_increment=0.1)
+    with pytest.raises(NonlinearSolverError) as err:
+        s.run(np.zeros(2), None, 1.0)
+    assert err.value.reason == "min-increment"
+    assert m.restore_calls >= 1
+
+
+def test_easy_streak_delays_the_growth():
+    seen = {}
+    for streak in (1, 2):
+        s = NewtonSolver(Spring(), [0], [0.0], f_ext=[0.0, 4.0], initial_increment=0.1, max_increment=0.4,
+                         easy_streak=streak, grow=2.0)
+        out = s.run(np.zeros(2), None, 1.0)
+        seen[streak] = [round(st.lam1 - st.lam0, 12) for st in out.steps]
+    assert seen[1][:3] == [0.1, 0.2, 0.4]
+    assert seen[2][:4] == [0.1, 0.1, 0.2, 0.2]
+
+
+def test_reducer_and_kept_factorisation_reuse_the_pattern():
+    A = sp.csr_matrix(np.array([[4.0, 1.0, 0.0], [1.0, 3.0, 1.0], [0.0, 1.0, 2.0]]))
+    red = Reducer(np.array([1, 2]), 3)
+    B = red.reduce(A)
+    assert np.allclose(B.toarray(), A.toarray()[1:, 1:])
+    kept = KeptFactorization()
+    x1 = kept.factor(B, backend="superlu").solve(np.array([1.0, 0.0]))
+    x2 = kept.factor(red.reduce(2.0 * A), backend="superlu").solve(np.array([1.0, 0.0]))
+    assert np.allclose(x2, 0.5 * x1)
+    assert kept.stats["factorizations"] == 2 and kept.current is not None
+    kept.close()
+    assert kept.current is None
+
+
+def test_options_validate_the_new_settings():
+    with pytest.raises(Exception):
+        NewtonOptions(freeze_after=0)
+    with pytest.raises(Exception):
+        NewtonOptions(easy_streak=0)
+    assert NewtonOptions(min_increment=1e-4).snap == pytest.approx(2.5e-5)
+    assert NewtonOptions(end_snap=1e-12).snap == 1e-12
