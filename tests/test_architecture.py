@@ -1,6 +1,7 @@
 """The layers: import-linter contracts (no circle, no upward import) and the generated picture."""
 from __future__ import annotations
 
+import ast
 import importlib.util
 import subprocess
 import sys
@@ -95,3 +96,31 @@ def test_the_public_namespace_has_what_the_docs_list():
     for name in api.__all__:
         assert f"`{name}" in table, name
         assert getattr(api, name) is not None
+
+
+#: the packages of the engineer who works on contact and the Newton: exempt for now, to be cleaned next
+FUNCTION_IMPORTS_EXEMPT = ("contact/", "analyses/contact.py", "analyses/contact_growth.py", "nonlinear/")
+#: the comments that allow an import inside a function (on the import's line)
+FUNCTION_IMPORTS_ALLOWED = ("# optional dependency", "# deferred: import cost")
+
+
+def test_no_import_inside_a_function_but_the_documented_ones():
+    """Imports sit at module level (so the layers and circles show); inside a function only an optional
+    dependency or a documented import-cost deferral, each marked on its line."""
+    src = ROOT / "src" / "crackkit"
+    found = []
+    for path in sorted(src.rglob("*.py")):
+        rel = path.relative_to(src).as_posix()
+        if rel.startswith(FUNCTION_IMPORTS_EXEMPT):
+            continue
+        text = path.read_text()
+        lines = text.splitlines()
+        for fn in ast.walk(ast.parse(text)):
+            if not isinstance(fn, (ast.FunctionDef, ast.AsyncFunctionDef)):
+                continue
+            for node in ast.walk(fn):
+                if isinstance(node, (ast.Import, ast.ImportFrom)) and \
+                        not any(c in lines[node.end_lineno - 1] for c in FUNCTION_IMPORTS_ALLOWED):
+                    found.append(f"{rel}:{node.lineno} ({fn.name}): {lines[node.lineno - 1].strip()}")
+    assert not found, "imports inside functions (move them up, or mark one " \
+                      f"{' or '.join(map(repr, FUNCTION_IMPORTS_ALLOWED))}):\n" + "\n".join(sorted(set(found)))

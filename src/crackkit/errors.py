@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 from typing import Any, Iterable
+import difflib
 
 
 class CrackkitError(Exception):
@@ -85,8 +86,6 @@ def did_you_mean(name: Any, known: Iterable[str]) -> str:
     known : iterable of str
         The accepted names.
     """
-    import difflib
-
     close = difflib.get_close_matches(str(name), list(known), n=1, cutoff=0.6)
     return f"did you mean {close[0]!r}? " if close else ""
 

@@ -141,7 +141,7 @@ def build_mesh(domain: Domain, cracks: list[CrackPath] | tuple = (), *, h: float
         together only by what the caller puts on its faces (cohesive
         interfaces); :attr:`CrackMesh.tips` lists only the real tips.
     """
-    import gmsh
+    import gmsh  # deferred: import cost (~0.1 s; kink and show never mesh)
 
     if not (h > 0 and math.isfinite(h)):
         raise GeometryError(f"h={h!r} is not allowed: the element size must be > 0")

@@ -24,24 +24,27 @@ loads), ``U_S``, ``U_G`` (cohesive dissipation), ``U_coh`` (recoverable
 cohesive energy), ``U_visc`` (viscous regularisation), and ``remesh`` (the
 change of the stored-plus-dissipated energy when the model is rebuilt at a
 fixed load); ``energy_error = (W_ext + remesh - U_S - U_G - U_coh - U_visc) / W_ext``.
+
+The options and the result are in :mod:`~crackkit.analyses.cohesive_options`, what a run records (crack
+measures, fields, plots) in :mod:`~crackkit.analyses.cohesive_record`; both are importable from here.
 """
 from __future__ import annotations
 
 import math
 import time
-from dataclasses import dataclass, field, replace
+from dataclasses import replace
 from pathlib import Path
 from typing import Any, Callable
 
 import numpy as np
 
 from ..protocols import CohesiveProblem, require
-from .base import RUN_OPTIONS, Analysis, GrowthCriteriaOptions, RunResult, Stop, option, recording
-from ..errors import GeometryError
-from ..fem.fields import vertex_displacement
+from .base import Analysis, Stop, recording
+from .cohesive_options import CohesiveOptions, CohesiveResult
+from .cohesive_record import cohesive_fields, crack_measures, finish_run, plot_cohesive, write_fields  # noqa: F401
+from ..errors import GeometryError, ParameterError
 from ..nonlinear import NewtonOptions, NewtonSolver, NonlinearSolverError
-from ..io.run_writer import RunWriter, von_mises
-from ..io.writer import path_title, plot_path, save_xy_plot
+from ..io.run_writer import RunWriter
 from ..mesh import build_mesh
 from ..validate import number
 from ..cohesive.insertion import cohesive_tip_state, model_criticality
@@ -52,235 +55,6 @@ from ..cohesive.transfer import interpolate_displacement, transfer_history
 
 __all__ = ["CohesiveOptions", "CohesiveResult", "run_cohesive", "crack_measures"]
 
-
-@dataclass(frozen=True)
-class CohesiveOptions(GrowthCriteriaOptions):
-    """Settings of a cohesive run (the run options it understands; see :func:`run_cohesive`)."""
-
-    analysis = "cohesive"
-    ignores = RUN_OPTIONS
-
-    criterion: str = option("msed", doc="the criterion that picks the direction")
-    source: str = option("k", choices=("k", "fields"), doc="what the criteria read")
-    steps: int | None = option(None, kind="int", ge=0, doc="insertions (growing paths) or load increments")
-    increments: int | None = option(None, kind="int", ge=1, doc="load increments")
-    solver: str = option("auto", doc="linear solver back-end")
-    fields: bool = option(True, doc="write the VTU fields")
-    plots: bool = option(True, doc="write the PNG plots")
-    field_every: int | None = option(None, kind="int", ge=1, doc="a VTU file every this many steps")
-    line_search: str = option("none", choices=("energy", "residual", "none"))
-    max_iter: int = option(25, ge=1)
-    rtol: float = option(1e-6, gt=0.0)
-    etol: float = option(1e-12, gt=0.0)
-    event_tol: float = option(0.05, gt=0.0, doc="allowed overshoot of damage onset")
-    max_insertions_per_load: int = option(40, ge=1)
-    r_c: float | None = option(None, kind="float", gt=0.0, doc="sampling radius of the field criteria")
-    sif_radius: float | None = option(None, kind="float", gt=0.0)
-    sif_method: str = option("interaction", choices=("interaction", "fit"))
-    min_increment: float = option(1.0 / 32.0, gt=0.0)
-    jumps: tuple = option((1.0, 2.0), kind="floats", gt=0.0)
-    cycle_iterations: int = option(4, ge=1)
-    stabilization: float | None = option(None, kind="float", ge=0.0)
-    stabilization_span: float = option(1.0, gt=0.0)
-    predictor: str = option("secant", choices=("none", "secant"))
-    backoff: bool = option(True)
-
-
-@dataclass
-class CohesiveResult(RunResult):
-    """What a cohesive run produced (also written to files when ``out`` was given)."""
-
-    analysis = "cohesive"
-
-    options: CohesiveOptions
-    dofs: int = 0
-    model: CohesiveModel | None = None
-    u: np.ndarray | None = None
-    insertions: int = 0
-    increments: int = 0
-    cutbacks: int = 0
-    law: str = ""
-    reference: dict = field(default_factory=dict)
-    notes: list = field(default_factory=list)
-    reference_curve: Callable | None = None
-    kinks: list = field(default_factory=list)
-    #: whether a path grows by insertion (otherwise no criterion is involved)
-    grows: bool = False
-
-    def summary(self) -> dict:
-        """``summary.json`` of a cohesive run: peak and final force, energies, insertions, kinks."""
-        base = super().summary()
-        F = self.column("force") if self.history else np.zeros(0)
-        d = self.column("displacement") if self.history else np.zeros(0)
-        err = self.column("energy_error") if self.history else np.zeros(0)
-        k = int(np.nanargmax(F)) if F.size and np.isfinite(F).any() else None
-        last = self.history[-1] if self.history else {}
-        return {
-            "problem": self.problem, "analysis": "cohesive", "parameters": self.parameters,
-            "law": self.law, "criterion": self.options.criterion if self.grows else None,
-            "criteria": list(self.options.criteria) if self.grows else [],
-            "steps": len(self.history) - 1 if self.history else 0, "increments": self.increments,
-            "insertions": self.insertions, "cutbacks": self.cutbacks, "stop_reason": self.stop_reason,
-            "wall_time": self.wall_time, "dofs": self.dofs, "crackkit_version": base["crackkit_version"],
-            "peak_force": None if k is None else float(F[k]),
-            "peak_displacement": None if k is None else float(d[k]),
-            "final_force": last.get("force"), "final_displacement": last.get("displacement"),
-            "final_crack_length": last.get("crack_length"), "final_cz_length": last.get("cz_length"),
-            "max_energy_error": float(np.nanmax(np.abs(err[1:]))) if err.size > 1 else 0.0,
-            "U_G": last.get("U_G"), "W_ext": last.get("W_ext"),
-            "da": self.options.da if self.grows else None, "reference": self.reference, "notes": self.notes, "kinks": self.kinks,
-            "final_length": [c.length for c in self.paths],
-        }
-
-
-# ---------------------------------------------------------------------------------
-def crack_measures(model: CohesiveModel, index: int = 0, state: Any = None) -> dict:
-    """Damage front, fully damaged (crack) length and cohesive zone length of crack ``index``.
-
-    The front is placed midway between the last fully damaged point and the
-    next one (the same for the onset edge of the process zone), so both
-    lengths are geometric, independent of the quadrature weights. Returns
-    NaN entries when the crack has no interface.
-    """
-    cc = model.cracks[index]
-    path = model.cmesh.cracks[index]
-    iv = cc.free_interval()
-    L = path.length
-    f0, f1 = (iv if iv is not None else (None, None))
-    prof = model.damage_profile(index, state)
-    out = {"crack_length": float(f1 - f0) if iv is not None else 0.0, "cz_length": 0.0,
-           "front_x": math.nan, "front_y": math.nan, "broken_dissipation": 0.0, "broken_length": 0.0}
-    if prof is None:
-        return out
-    s, dmg, broken = prof["s"], prof["damage"], prof["broken"]
-    order = np.argsort(s, kind="stable")
-    s, dmg, broken = s[order], dmg[order], broken[order]
-    w, diss = prof["weights"][order], prof["dissipated"][order]
-    out["broken_dissipation"] = float(np.sum((w * diss)[broken]))
-    total_broken = 0.0
-    total_cz = 0.0
-    front_s = None
-    sides = []
-    if iv is None:
-        sides.append(("up", 0.0))
-    else:
-        sides += [("up", f1), ("down", f0)]
-    for side, start in sides:
-        sel = s >= start - 1e-12 * max(L, 1.0) if side == "up" else s <= start + 1e-12 * max(L, 1.0)
-        ss, bb, dd = s[sel], broken[sel], dmg[sel]
-        if side == "down":
-            ss, bb, dd = (start - ss)[::-1], bb[::-1], dd[::-1]
-            base = 0.0
-        else:
-            ss = ss - start
-            base = 0.0
-        if ss.size == 0:
-            continue
-        fb = _edge(ss, bb)
-        fd = _edge(ss, dd > 0.0)
-        total_broken += fb - base
-        total_cz += max(fd - fb, 0.0)
-        if side == "up":
-            front_s = start + fb
-        elif front_s is None:
-            front_s = start - fb
-    out["crack_length"] = (float(f1 - f0) if iv is not None else 0.0) + total_broken
-    out["broken_length"] = total_broken
-    out["cz_length"] = total_cz
-    if front_s is not None:
-        xy = _point_at(path.points, front_s)
-        out["front_x"], out["front_y"] = float(xy[0]), float(xy[1])
-    return out
-
-
-def _edge(s: np.ndarray, flag: np.ndarray) -> float:
-    """Extent of the leading run of ``flag`` from ``s = 0``: midway to the first point without it."""
-    if not flag.size or not flag[0]:
-        return 0.0
-    off = np.flatnonzero(~flag)
-    if off.size == 0:
-        return float(s[-1])
-    k = off[0]
-    return float(0.5 * (s[k - 1] + s[k]))
-
-
-def _point_at(points: np.ndarray, s: float) -> np.ndarray:
-    seg = np.linalg.norm(np.diff(points, axis=0), axis=1)
-    cum = np.r_[0.0, np.cumsum(seg)]
-    return np.array([np.interp(s, cum, points[:, 0]), np.interp(s, cum, points[:, 1])])
-
-
-# ---------------------------------------------------------------------------------
-def cohesive_fields(model: CohesiveModel, u: np.ndarray) -> tuple:
-    """``(points, cells, point_data, cell_data)`` of a cohesive state for :meth:`RunWriter.field_step`.
-
-    Triangles with displacement and stress; the cohesive segments (lines on
-    the ``+`` face) with their largest damage and normal opening.
-    """
-    mesh = model.cmesh.mesh
-    disp = vertex_displacement(model.basis, u)
-    s = model.stress(u)
-    cells = [("triangle", mesh.t.T)]
-    ntri = mesh.t.shape[1]
-    cd = {"damage": [np.zeros(ntri)], "opening": [np.zeros(ntri)]}
-    for _, ci in model.active:
-        # '+' face vertices of each segment: interleaved DOFs, scalar node = DOF // 2 (vertices first)
-        seg = (ci.dofs_plus[0, :2] // 2).T.astype(np.int64)
-        cells.append(("line", seg))
-        cd["damage"].append(ci.damage().max(axis=1))
-        dn, _ = ci.opening(u)
-        cd["opening"].append(dn.max(axis=1))
-    pd = {"displacement": disp.T, "stress_xx": s[0], "stress_yy": s[1], "stress_xy": s[2],
-          "von_mises": von_mises(s, model.material)}
-    return mesh.p.T, cells, pd, cd
-
-
-def _field(writer: RunWriter, step: int, model: CohesiveModel, u: np.ndarray) -> None:
-    if writer.fields:
-        points, cells, pd, cd = cohesive_fields(model, u)
-        writer.field_step(step, points, cells, point_data=pd, cell_data=cd)
-
-
-def _finish(writer: RunWriter, result: CohesiveResult) -> None:
-    """path.csv, summary.json and the plots of a cohesive run (on every stop)."""
-    if result.paths:
-        writer.path(result.paths)
-    if result.history:
-        writer.plot("cohesive", lambda folder: plot_cohesive(folder, result))
-    writer.finish(result.summary())
-
-
-def plot_cohesive(out: Path, result: CohesiveResult) -> None:
-    """``force_displacement.png`` (with the problem's closed form if it has one), ``path.png``, ``energy.png``."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    d, F = result.column("displacement"), result.column("force")
-    fig, ax = plt.subplots(figsize=(6, 4.5))
-    ax.plot(d, F, "o-", ms=2.5, lw=1.2, label="crackkit (cohesive)")
-    ref = result.reference or {}
-    if "stiffness" in ref and "peak_force" in ref:
-        dd = np.linspace(0, max(d.max(), 1e-300), 200)
-        ax.plot(dd, ref["stiffness"] * dd, "k:", lw=1, label="corrected beam theory, initial")
-        if result.reference_curve is not None:
-            dp = np.linspace(ref.get("peak_opening", dd[1]), max(d.max(), ref.get("peak_opening", 0)), 100)
-            ax.plot(dp, np.asarray(result.reference_curve(dp)), "k--", lw=1, label="beam theory, propagation")
-    save_xy_plot(fig, ax, out / "force_displacement.png", "displacement", "force",
-                 f"{result.problem}: force vs displacement")
-
-    fig, ax = plt.subplots(figsize=(6, 4.5))
-    for key, lab in (("W_ext", "W_ext"), ("U_S", "U_S"), ("U_G", "U_G"), ("U_coh", "U_coh")):
-        ax.plot(d, result.column(key), label=lab)
-    save_xy_plot(fig, ax, out / "energy.png", "displacement", "energy")
-
-    if result.model is not None:
-        plot_path(out / "path.png", result.model.cmesh.mesh, result.paths,
-                  path_title(result.problem, "cohesive path", result.options.criterion if result.grows else None))
-
-
-# ---------------------------------------------------------------------------------
 def _build_model(problem: Any, ccracks: list, law: Any, controls: dict) -> CohesiveModel:
     cmesh = build_mesh(problem.domain(), [c.path for c in ccracks], **controls)
     return CohesiveModel(cmesh, problem.material(), law, ccracks, problem.boundary_conditions(),
@@ -290,8 +64,6 @@ def _build_model(problem: Any, ccracks: list, law: Any, controls: dict) -> Cohes
 
 def _check_kinematics(params: dict) -> None:
     """The cohesive analysis runs a small-strain, displacement-based (P2) bulk: refuse what it cannot honour."""
-    from ..errors import ParameterError
-
     if params.get("large_deformation"):
         raise ParameterError("large_deformation", params["large_deformation"],
                              "false: the cohesive analysis runs a small-strain bulk (finite strain with cohesive "
@@ -443,7 +215,7 @@ def run_cohesive(problem: Any, *, out: str | Path | None = None, progress: Calla
 
     row("start", model, u, lam, R_prev)
     writer.path([c.path for c in model.cracks])
-    _field(writer, 0, model, u)
+    write_fields(writer, 0, model, u)
 
     current = {"model": model, "solver": solver, "d": d0}
 
@@ -465,7 +237,7 @@ def run_cohesive(problem: Any, *, out: str | Path | None = None, progress: Calla
         counters["increments"] += 1
         r = row("increment", m, step.u, step.lam1, step.reactions, step.iterations)
         if counters["increments"] % field_every == 0:
-            _field(writer, r["step"], m, step.u)
+            write_fields(writer, r["step"], m, step.u)
         if progress is not None:
             progress(min(counters["increments"], n_inc), n_inc,
                      f"lam={step.lam1:.4f} F={r['force']:.4g} a={r['crack_length']:.4g}")
@@ -578,7 +350,7 @@ def run_cohesive(problem: Any, *, out: str | Path | None = None, progress: Calla
         result.insertions, result.increments = counters["insertions"], counters["increments"]
         result.cutbacks = counters["cutbacks"]
         result.wall_time = time.perf_counter() - t_start
-        _finish(writer, result)
+        finish_run(writer, result)
 
     with recording(result, lambda: f"step {counters['step']}", on_error):
         base_viscosity = model.viscosity
@@ -633,7 +405,7 @@ def run_cohesive(problem: Any, *, out: str | Path | None = None, progress: Calla
                 result.model, result.u, result.dofs = model, u, model.ndofs
                 r = row("insertion", model, u, lam, st.reactions, st.iterations)
                 writer.path([c.path for c in model.cracks])
-                _field(writer, r["step"], model, u)
+                write_fields(writer, r["step"], model, u)
                 if progress is not None:
                     progress(counters["insertions"], max_insert,
                              f"insertion {counters['insertions']}: theta={r['theta_deg']:.2f} deg at lam={lam:.4f}")
@@ -652,8 +424,8 @@ def run_cohesive(problem: Any, *, out: str | Path | None = None, progress: Calla
     result.wall_time = time.perf_counter() - t_start
     result.out = None if out is None else str(out)
     if result.history and (result.history[-1]["step"] % field_every != 0):
-        _field(writer, result.history[-1]["step"], current["model"], result.u)
-    _finish(writer, result)
+        write_fields(writer, result.history[-1]["step"], current["model"], result.u)
+    finish_run(writer, result)
     return result
 
 

@@ -259,6 +259,8 @@ class _Stepper:
         self.state = {"t": t, "x": x, "r_int": r, "f": mb.f_ext(t), "fixed": fixed,
                       "rig": model.rigid_forces(), "off": model.rigid_offsets(t)}
         self.forces = {pr.name: pr.forces() for pr in model.pairs}
+        #: diagnostics of the last converged state (:meth:`ContactModel.diagnostics`)
+        self.diag = model.diagnostics(x)
 
     def attempt(self, t_new: float, predictor: bool = True):
         """Newton to ``t_new`` (secant guess first). ``(ok, x, iterations, message, snapshot)``."""
@@ -275,6 +277,7 @@ class _Stepper:
                                         backend=self.backend)
         if ok:  # the trial histories and contact points of the converged state
             self.r_new, _, _ = m.residual(x, t_new, tangent=False)
+            self.diag = m.diagnostics(x)
         return ok, x, its, why, snap
 
     def accept(self, x_new: np.ndarray, t_new: float) -> dict:
@@ -605,6 +608,7 @@ def grow_contact(problem: Any, *, out: str | Path | None = None, progress: Calla
         for pname, f in stepper.forces.items():
             for key in ("normal", "tangential", "active", "slipping"):
                 r[f"{pname}:{key}"] = f[key]
+        r.update(stepper.diag)
         result.history.append(r)
         writer.row(r)
         counters["row"] += 1

@@ -30,6 +30,9 @@ from .base import Analysis, RunResult
 from ..fem.conditions import apply_boundary_conditions
 from ..io.run_writer import RunWriter
 from ..validate import boolean, integer
+from ..mesh import build_mesh
+from ..continuum.model import ContinuumModel
+from ..continuum.newton import solve
 
 __all__ = ["StaticResult", "StaticAnalysis", "static_analysis", "solve_static"]
 
@@ -59,7 +62,6 @@ def _mesh_of(problem):
     given = problem.continuum_mesh()
     if given is not None:
         return given
-    from ..mesh import build_mesh
 
     cm = build_mesh(problem.domain(), problem.cracks(), **problem.mesh_controls())
     return cm.mesh, cm.points
@@ -79,9 +81,6 @@ def solve_static(problem, *, steps: int | None = None):
     -------
     (ContinuumModel, ContinuumResult, mesh, points)
     """
-    from ..continuum.model import ContinuumModel
-    from ..continuum.newton import solve
-
     params = problem.params
     mesh, points = _mesh_of(problem)
     large = boolean("large_deformation", params.get("large_deformation", False))

@@ -12,16 +12,18 @@ from typing import Any, Sequence
 
 from ..analyses.base import analysis_for
 from ..errors import ParameterError
-from ..io.runfiles import check_out, summary_on_stop
+from ..io.runfiles import check_out, stop_reason, summary_on_stop
 from ..analyses.lefm_growth import GrowthOptions, GrowthResult, grow, run_lefm_growth  # noqa: F401  (public names)
 from ..validate import boolean
+from ..plugin.manager import components
+from .parallel import iter_jobs
+from ..io.compare import write_comparison
 
 
 def make_problem(problem: str | Any, parameters: dict | None = None):
     """A problem instance from a registered name (or pass an instance through)."""
     if not isinstance(problem, str):
         return problem
-    from ..plugin.manager import components
 
     return components().problems.create(problem, **(parameters or {}))
 
@@ -134,9 +136,6 @@ def compare(problem: str, criteria: Sequence[str], *, workers: int | None = None
     :func:`run` (``overwrite`` clears crackkit's files in it, the runs' folders included).
     ``progress(done, total, message)``, if given, is called as each run finishes.
     """
-    from .parallel import iter_jobs
-    from ..io.runfiles import check_out
-
     if out is not None:
         make_problem(problem, kwargs.get("parameters"))  # bad input fails before the folder is touched
         check_out(out, overwrite=boolean("overwrite", overwrite))
@@ -157,15 +156,10 @@ def compare(problem: str, criteria: Sequence[str], *, workers: int | None = None
                          f"{str(s.get('stop_reason', ''))[:60]}")
     except BaseException as exc:  # Ctrl-C or a failed run: the table of what finished, then re-raise
         if out is not None:
-            from ..io.compare import write_comparison
-            from ..io.runfiles import stop_reason
-
             why = stop_reason(exc, f"{len(found)} of {len(jobs)} runs done")
             write_comparison(Path(out), problem, [found.get(i, _not_run(c, why)) for i, c in enumerate(criteria)])
         raise
     results = [found[i] for i in range(len(jobs))]
     if out is not None:
-        from ..io.compare import write_comparison
-
         write_comparison(Path(out), problem, results)
     return results

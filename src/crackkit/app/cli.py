@@ -7,14 +7,19 @@ import os
 import sys
 import time
 from typing import Any, Sequence
+import warnings
 
 from .._version import __version__
 from .config import load_config, parse_set
 from .api import build_problem
-from ..errors import CrackkitError
+from ..errors import CrackkitError, CrackkitWarning, ReferenceRangeWarning
 from ..io.jsonio import dump_json
 from ..io.jsonio import jsonable as _jsonable  # noqa: F401  (the old name, for plug-ins)
-from ..plugin.manager import KINDS
+from ..plugin.manager import KINDS, components
+from ..fracture.tip import TipState
+from ..fracture.lefm import solve_problem
+from .paramdoc import find_component, markdown_table, parameter_table, text_table
+from .cli_run import add_run_commands
 
 
 #: What ``crackkit --help`` says (plain text: the module docstring is reST).
@@ -24,8 +29,6 @@ DESCRIPTION = ("2D finite-element crack growth with plug-in fracture criteria. "
 
 
 def _components():
-    from ..plugin.manager import components
-
     return components()
 
 
@@ -48,8 +51,6 @@ def cmd_plugins(args) -> int:
 
 # --- kink --------------------------------------------------------------------------
 def cmd_kink(args) -> int:
-    from ..fracture.tip import TipState
-
     crit = _components().criteria.create(args.criterion)
     tip = TipState.from_k(args.k1, args.k2, E=1.0, nu=args.nu, plane=args.plane)
     theta = float(crit.kink_angle(tip))
@@ -76,8 +77,6 @@ def cmd_kink(args) -> int:
 
 
 def cmd_sif(args) -> int:
-    from ..fracture.lefm import solve_problem
-
     cfg = load_config(args.config)
     name, problem = build_problem(args.problem, cfg, parse_set(args.set))
     t0 = time.perf_counter()
@@ -99,10 +98,6 @@ def cmd_sif(args) -> int:
         why = problem.reference_validity()
         out["reference"].update(valid=not why, reason=why)
         if why:
-            import warnings
-
-            from ..errors import ReferenceRangeWarning
-
             warnings.warn(f"reference: {why}: not a check of K", ReferenceRangeWarning, stacklevel=2)
     if args.json:
         print(dump_json(out))
@@ -118,8 +113,6 @@ def cmd_sif(args) -> int:
 # --- show --------------------------------------------------------------------------
 def cmd_show(args) -> int:
     """``crackkit show [--kind K] NAME``: every parameter of a component, from its declaration."""
-    from .paramdoc import find_component, markdown_table, parameter_table, text_table
-
     kind, cls = find_component(args.name, args.kind)
     rows = parameter_table(kind, args.name)
     if args.json:
@@ -203,21 +196,13 @@ def make_parser() -> argparse.ArgumentParser:
     ss.add_argument("--json", action="store_true", help="print JSON instead of text")
     ss.set_defaults(func=cmd_sif)
 
-    try:
-        from .cli_run import add_run_commands
-    except ImportError:  # pragma: no cover
-        pass
-    else:
-        add_run_commands(sub)
+    add_run_commands(sub)
     return p
 
 
 def main(argv: Sequence[str] | None = None) -> int:
     parser = make_parser()
     args = parser.parse_args(argv)
-    import warnings
-
-    from ..errors import CrackkitWarning
 
     default_show = warnings.showwarning
 

@@ -5,9 +5,14 @@ import sys
 import time
 
 from .config import load_config, parse_set
-from .api import build_problem
+from .api import build_problem, compare, default_out
 from ..errors import OutputFolderError, ParameterError
 from ..io.jsonio import dump_json
+from ..validate import boolean
+from ..io.runfiles import check_out, summary_on_stop
+from ..analyses.base import analysis_for
+from ..analyses.lefm_growth import GrowthOptions
+from .sweep import sweep
 
 
 class ProgressBar:
@@ -115,29 +120,21 @@ def _is_number(s: str) -> bool:
 
 def _overwrite(args, cfg: dict) -> bool:
     """``--overwrite``, or ``overwrite = true`` in the config file."""
-    from ..validate import boolean
-
     return bool(getattr(args, "overwrite", False)) or boolean("overwrite", cfg.get("overwrite", False))
 
 
 def _out_checked(args, cfg: dict, out: str) -> bool:
     """Check the output folder before any work starts (:func:`crackkit.io.runfiles.check_out`); the overwrite flag."""
-    from ..io.runfiles import check_out
-
     overwrite = _overwrite(args, cfg)
     check_out(out, overwrite=overwrite, key="--out" if args.out else "out")
     return overwrite
 
 
 def cmd_run(args) -> int:
-    from .api import default_out
-
     cfg = load_config(args.config)
     name, problem = build_problem(args.problem, cfg, parse_set(args.set))
     kw = _options(args, cfg)
     out = args.out or cfg.get("out") or str(default_out(name))
-    from ..analyses.base import analysis_for
-    from ..io.runfiles import summary_on_stop
 
     kind = getattr(problem, "analysis", "lefm-growth")  # a plug-in's object may not say: LEFM
     checker = analysis_for(kind)
@@ -145,7 +142,6 @@ def cmd_run(args) -> int:
     analysis = checker.run
     if kind == "lefm-growth":
         # validate everything before any work starts
-        from ..analyses.lefm_growth import GrowthOptions
 
         GrowthOptions(**{k: v for k, v in kw.items() if k in GrowthOptions.__dataclass_fields__}).checked()
         kw["overwrite"] = _out_checked(args, cfg, out)  # api.run checks again: the same answer
@@ -164,14 +160,11 @@ def cmd_run(args) -> int:
 
 
 def cmd_compare(args) -> int:
-    from .api import compare, default_out
-
     cfg = load_config(args.config)
     name, problem = build_problem(args.problem, cfg, parse_set(args.set))
     kw = _options(args, cfg)
     crits = list(kw.pop("criteria", ()) or ("mts", "msed", "merr"))
     kw.pop("criterion", None)
-    from ..analyses.lefm_growth import GrowthOptions
 
     for c in crits:
         GrowthOptions(criterion=c, **{k: v for k, v in kw.items() if k in GrowthOptions.__dataclass_fields__}).checked()
@@ -208,9 +201,6 @@ def parse_vary(items) -> dict:
 
 
 def cmd_sweep(args) -> int:
-    from .api import default_out
-    from .sweep import sweep
-
     cfg = load_config(args.config)
     name = args.problem or cfg.get("problem")
     if not name:

@@ -8,6 +8,7 @@ import multiprocessing as mp
 import os
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from typing import Any, Callable, Iterable, Iterator
+from ..errors import ParameterError
 
 
 def map_jobs(fn: Callable, jobs: Iterable, *, workers: int | None = None, scheduler: str = "process",
@@ -47,11 +48,9 @@ def iter_jobs(fn: Callable, jobs: Iterable, *, workers: int | None = None, sched
         return
     if scheduler == "dask":
         try:
-            from distributed import Client
-            from distributed import as_completed as dask_completed
+            from distributed import Client  # optional dependency
+            from distributed import as_completed as dask_completed  # optional dependency
         except ImportError:
-            from ..errors import ParameterError
-
             raise ParameterError("scheduler", "dask", "installed Dask: pip install 'crackkit[dask]'") from None
         with Client(address) if address else Client(processes=True, n_workers=workers or os.cpu_count()) as client:
             futures = client.map(fn, jobs, pure=False)
@@ -60,8 +59,6 @@ def iter_jobs(fn: Callable, jobs: Iterable, *, workers: int | None = None, sched
                 yield index[fut.key], fut.result()
         return
     if scheduler != "process":
-        from ..errors import ParameterError
-
         raise ParameterError("scheduler", scheduler, "process, dask or serial")
     n = min(len(jobs), workers or os.cpu_count() or 1)
     with ProcessPoolExecutor(max_workers=n, mp_context=mp.get_context("spawn")) as ex:

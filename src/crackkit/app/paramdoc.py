@@ -23,8 +23,12 @@ import re
 import sys
 from pathlib import Path
 from typing import Any, Sequence
+import difflib
+import argparse
 
-from ..errors import ParameterError
+from ..errors import ParameterError, UnknownNameError
+from ..plugin.manager import components
+from ..problems.base import Param, _kind_of
 
 __all__ = ["KINDS", "resolve_kind", "find_component", "parameter_table", "markdown_table", "text_table",
            "render_problems_doc", "main"]
@@ -67,9 +71,6 @@ def find_component(name: str, kind: str | None = None) -> tuple[str, type]:
     ParameterError
         When the name is registered in more than one kind and ``kind`` is not given.
     """
-    from ..errors import UnknownNameError
-    from ..plugin.manager import components
-
     comps = components()
     if kind is not None:
         k = resolve_kind(kind)
@@ -80,7 +81,6 @@ def find_component(name: str, kind: str | None = None) -> tuple[str, type]:
                              + "; choose one with --kind " + "|".join(hits))
     if hits:
         return hits[0], comps.kind(KINDS[hits[0]]).get(name)
-    import difflib
 
     known = sorted({n for reg in KINDS.values() for n in comps.kind(reg).names()})
     close = difflib.get_close_matches(str(name), known, n=1, cutoff=0.5)
@@ -117,8 +117,6 @@ def parameter_table(kind: str, name: str) -> list[dict[str, Any]]:
 
 def component_parameters(cls: type) -> list[dict[str, Any]]:
     """The parameter rows of a component class (see :func:`parameter_table`)."""
-    from ..problems.base import Param
-
     declared = getattr(cls, "parameters", None)
     if isinstance(declared, dict) and all(isinstance(p, Param) for p in declared.values()):
         return [_param_row(k, p) for k, p in declared.items()]
@@ -126,8 +124,6 @@ def component_parameters(cls: type) -> list[dict[str, Any]]:
 
 
 def _param_row(key: str, p: Any) -> dict[str, Any]:
-    from ..problems.base import _kind_of
-
     kind = p.kind or ("str" if p.choices is not None else _kind_of(p.default))
     if p.choices is not None:
         allowed = ", ".join(str(c) for c in p.choices)
@@ -289,8 +285,6 @@ def render_problems_doc(text: str) -> str:
 
 def main(argv: Sequence[str] | None = None) -> int:
     """``python -m crackkit.app.paramdoc [--check] FILE...``: regenerate (or check) the parameter blocks."""
-    import argparse
-
     p = argparse.ArgumentParser(prog="python -m crackkit.app.paramdoc", description=main.__doc__,
                                 formatter_class=argparse.ArgumentDefaultsHelpFormatter)
     p.add_argument("files", nargs="+", help="Markdown files with generated parameter blocks")

@@ -29,8 +29,15 @@ import time
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Callable, Sequence
+import numpy as np
 
 from ..errors import CrackkitError, ParameterError
+from .api import make_problem, run
+from ..io.runfiles import check_out, stop_reason
+from ..validate import boolean
+from .parallel import iter_jobs
+from ..plugin.manager import components
+from ..io.writer import _jsonable, path_figsize, setup_path_axes
 
 __all__ = ["SweepJob", "SweepResult", "grid", "sweep"]
 
@@ -99,8 +106,6 @@ def grid(vary: dict[str, Sequence[Any]], criteria: Sequence[str] = ()) -> list[S
 
 def _run_job(kwargs: dict) -> dict:
     """Run one job in a worker; never raises (a failure becomes a record)."""
-    from .api import run
-
     t0 = time.perf_counter()
     try:
         res = run(**kwargs)
@@ -156,12 +161,6 @@ def sweep(problem: str, vary: dict[str, Sequence[Any]], *, criteria: Sequence[st
         so far (the unfinished ones ``not run``, ``stop_reason`` ``"interrupted"`` in
         ``sweep.json``) and re-raises.
     """
-    from .api import make_problem
-    from ..io.runfiles import check_out, stop_reason
-    from ..validate import boolean
-    from .parallel import iter_jobs
-    from ..plugin.manager import components
-
     components().problems.get(problem)
     base = dict(parameters or {})
     jobs = grid(vary, criteria)
@@ -263,8 +262,6 @@ class _IncrementalCSV:
 
 def write_sweep(out: Path, result: SweepResult) -> None:
     """``sweep.csv`` (grid order), ``sweep.json`` and the overlay plots."""
-    from ..io.writer import _jsonable
-
     rows = result.table()
     cols: list[str] = []
     for r in rows:
@@ -284,16 +281,14 @@ def write_sweep(out: Path, result: SweepResult) -> None:
 
 
 def _plots(out: Path, result: SweepResult) -> None:
-    import matplotlib
+    import matplotlib  # deferred: import cost
 
     matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-    import numpy as np
+    import matplotlib.pyplot as plt  # deferred: import cost
 
     done = [(j, r) for j, r in zip(result.jobs, result.records) if r and r["status"] == "done"]
     if not done:
         return
-    from ..io.writer import path_figsize, setup_path_axes
 
     pts = [np.asarray(p, float).reshape(-1, 2) for _, r in done for p in r["paths"]]
     fig, ax = plt.subplots(figsize=path_figsize(np.vstack(pts) if pts else np.zeros((0, 2)), base=6.5))

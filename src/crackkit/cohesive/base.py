@@ -41,6 +41,7 @@ import math
 from typing import Any, Mapping
 
 import numpy as np
+import inspect
 
 from ..errors import ParameterError
 from ..validate import number
@@ -143,8 +144,6 @@ class CohesiveLaw:
         return self.initial_stiffness
 
     def __repr__(self) -> str:
-        import inspect
-
         params = inspect.signature(type(self)).parameters
         keys = [k for k in params if isinstance(getattr(self, k, None), (int, float, str))]
         args = ", ".join(f"{k}={getattr(self, k)!r}" for k in keys)

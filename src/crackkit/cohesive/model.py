@@ -47,6 +47,8 @@ from ..fem.conditions import component_dofs, dirichlet, load_vector
 from ..fem.elasticity import stiffness
 from ..validate import number
 from .interface import CohesiveInterface, project_on_polyline
+from .base import UncoupledLaw
+from ..fem.fields import nodal_stress
 
 __all__ = ["CohesiveCrack", "CohesiveModel", "crack_face_pairs", "where_dofs"]
 
@@ -245,8 +247,6 @@ class CohesiveModel:
     # -- setup ------------------------------------------------------------------------
     @staticmethod
     def _law_is_symmetric(law: Any) -> bool:
-        from .base import UncoupledLaw
-
         return isinstance(law, UncoupledLaw)
 
     @property
@@ -410,8 +410,6 @@ class CohesiveModel:
 
     def stress(self, u: np.ndarray) -> np.ndarray:
         """Vertex stresses (sxx, syy, sxy), the nodal averages of :func:`crackkit.fem.fields.nodal_stress`."""
-        from ..fem.fields import nodal_stress
-
         return nodal_stress(self.basis, u, self.material)
 
     def describe(self) -> dict:

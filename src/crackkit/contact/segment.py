@@ -79,6 +79,14 @@ class PointSet:
     stretch: np.ndarray = field(default_factory=lambda: np.ones(0))
     #: -1 / +1: inside the master body at a sharp vertex (the start / end of ``master``), else 0
     vertex: np.ndarray = field(default_factory=lambda: np.zeros(0, np.int8))
+    #: the point was found inside the master body by the inside test
+    inside: np.ndarray = field(default_factory=lambda: np.zeros(0, bool))
+    #: frozen gap state (event control): -1 free, 0 held open, 1 held closed
+    lock_a: np.ndarray = field(default_factory=lambda: np.zeros(0, np.int8))
+    #: frozen friction state (event control): -1 free, 0 held sticking, 1 held slipping
+    lock_s: np.ndarray = field(default_factory=lambda: np.zeros(0, np.int8))
+    #: the point carries a force (closed gap; with event control the frozen state decides)
+    closed: np.ndarray = field(default_factory=lambda: np.zeros(0, bool))
 
     @property
     def active(self) -> np.ndarray:
@@ -182,6 +190,11 @@ class ContactPair:
         self.dissipation = 0.0
         self.last: PointSet | None = None
         self._prev_master: np.ndarray | None = None
+        #: event control (:meth:`freeze`): hysteresis bands on the gap (times the slave element
+        #: size) and on the slip criterion (relative to ``mu p``)
+        self.gap_band = 1e-4
+        self.slip_band = 0.02
+        self._frozen: tuple[np.ndarray, np.ndarray] | None = None
         #: points x local coordinates evaluated at once by the complex-step tangent
         self._chunk = 20000
 
@@ -232,6 +245,61 @@ class ContactPair:
         self.dissipation = 0.0
         self.last = None
         self._prev_master = None
+        self._frozen = None
+
+    # -- event control --------------------------------------------------------------------
+    @property
+    def n_keys(self) -> int:
+        """Size of the fixed grid of point keys (slave facets times history points)."""
+        return len(self.slave.X) * len(self.history.xi)
+
+    def point_keys(self, pts: PointSet) -> np.ndarray:
+        """Key of each point on the fixed grid of the history points of its slave facet.
+
+        Fixed quadrature points (frictional, node-to-segment) are their own
+        keys; segmented points (which move with the segmentation) take the key
+        of the nearest history point, so the states of two evaluations compare.
+        """
+        hxi = self.history.xi
+        k = np.argmin(np.abs(pts.xi[:, None] - hxi[None, :]), axis=1) if len(pts.xi) else np.zeros(0, np.int64)
+        return pts.facet * len(hxi) + k
+
+    def key_state(self, pts: PointSet | None = None) -> tuple[np.ndarray, np.ndarray]:
+        """``(closed, slipping)`` on the key grid (a key is closed if any of its points is)."""
+        pts = self.last if pts is None else pts
+        n = self.n_keys
+        if pts is None or len(pts.facet) == 0:
+            return np.zeros(n, bool), np.zeros(n, bool)
+        keys = self.point_keys(pts)
+        closed = pts.closed if len(pts.closed) == len(keys) else pts.p > 0
+        act = np.bincount(keys, weights=closed.astype(float), minlength=n) > 0
+        slip = np.bincount(keys, weights=(closed & pts.slip).astype(float), minlength=n) > 0
+        return act, slip & (self.mu > 0)
+
+    def freeze(self, frozen: bool) -> None:
+        """Hold (True) the gap and stick/slip state of the last evaluation, or release it (False).
+
+        While held, a point switches only beyond the hysteresis bands: a closed
+        point opens when ``g > gap_band h``, an open one closes when ``g <
+        -gap_band h`` (so no penetration deeper than the band is ever ignored);
+        a sticking point slips when ``|tau_trial| > (1 + slip_band) mu p``, a
+        slipping one sticks when ``|tau_trial| < (1 - slip_band) mu p``.
+        """
+        self._frozen = self.key_state() if frozen and self.last is not None else None
+
+    def _locks(self, pts: PointSet) -> None:
+        """Set the frozen states of the points (``-1``: free)."""
+        n = len(pts.facet)
+        if self._frozen is None or n == 0:
+            pts.lock_a = np.full(n, -1, np.int8)
+            pts.lock_s = np.full(n, -1, np.int8)
+            return
+        act, slip = self._frozen
+        keys = self.point_keys(pts)
+        ok = keys < len(act)
+        kk = np.where(ok, keys, 0)
+        pts.lock_a = np.where(ok, act[kk], False).astype(np.int8)
+        pts.lock_s = np.where(ok, slip[kk], False).astype(np.int8)
 
     # -- geometry -------------------------------------------------------------------
     def positions(self, u: np.ndarray, rigid_offset: np.ndarray | None) -> tuple[np.ndarray, np.ndarray]:
@@ -313,7 +381,10 @@ class ContactPair:
         if key is not None:
             self._prev_master[key] = hit.master
         ok = hit.master >= 0
-        return PointSet(facet[ok], xi[ok], w[ok], hit.master[ok], hit.eta[ok], vertex=hit.vertex[ok])
+        pts = PointSet(facet[ok], xi[ok], w[ok], hit.master[ok], hit.eta[ok], vertex=hit.vertex[ok],
+                       inside=hit.inside[ok])
+        self._locks(pts)
+        return pts
 
     # -- local residual (complex-step safe) -----------------------------------------------
     def _anchors(self, pts: PointSet):
@@ -360,7 +431,8 @@ class ContactPair:
             n = np.where(at, nv, n)
             t = np.where(at, np.stack([-n[:, 1], n[:, 0]], axis=1), t)
         g = np.einsum("nj,nj->n", x_s - x_m, n)
-        p = np.where(-np.real(g) >= 0, -self.eps * g, 0.0 * g)
+        closed = _switch(np.real(g), pts.lock_a, self.gap_band * self.slave.L0[pts.facet])
+        p = np.where(closed, -self.eps * g, 0.0 * g)
         wj = pts.w * j
         rs = (-(p * wj)[:, None, None] * N[:, :, None] * n[:, None, :]
               + (p**2 / (2 * self.eps) * pts.w)[:, None, None] * dN[:, :, None] * (a / j[:, None])[:, None, :])
@@ -379,7 +451,7 @@ class ContactPair:
             Lc = self.master.chain_length[self.master.chain[m]]
             wrap = np.where(self.master.chain_closed[self.master.chain[m]], Lc * np.round(dS / Lc), 0.0)
             gT = stretch * (S - Sa - wrap)
-            tau, slip, dg = return_map(self.eps_t * gT, p, self.mu)
+            tau, slip, dg = _return_map(self.eps_t * gT, p, self.mu, pts.lock_s, self.slip_band)
             tau = np.where(fric_ok, tau, 0.0 * tau)
             dg = np.where(fric_ok, dg, 0.0)
             rs = rs + (tau * wj)[:, None, None] * N[:, :, None] * t[:, None, :]
@@ -391,7 +463,7 @@ class ContactPair:
         r = np.concatenate([rs, rm], axis=1)
         if not full:
             return r
-        return r, {"x": x_s, "g": g, "p": p, "wj": wj, "n": n, "t": t, "eta": eta, **extra}
+        return r, {"x": x_s, "g": g, "p": p, "wj": wj, "n": n, "t": t, "eta": eta, "closed": closed, **extra}
 
     # -- evaluation ----------------------------------------------------------------------
     def evaluate(self, u: np.ndarray, rigid_offset: np.ndarray | None = None, tangent: bool = True
@@ -410,7 +482,7 @@ class ContactPair:
         r, aux = self._local(XS, XM, pts, Sa, fok, full=True)
         self._fill(pts, aux)
         ldofs = np.concatenate([self.slave.dofs[pts.facet], mdofs], axis=1)
-        act = np.real(aux["g"]) <= 0
+        act = aux["closed"]
         nloc = ldofs.shape[1] * ldofs.shape[2]
         ld = ldofs[act].reshape(int(act.sum()), nloc)
         vals = r[act].reshape(ld.shape)
@@ -452,6 +524,7 @@ class ContactPair:
         pts.normal = np.real(aux["n"])
         pts.tangent = np.real(aux["t"])
         pts.eta = np.real(aux["eta"])
+        pts.closed = np.asarray(aux["closed"], bool)
         if "tau" in aux:
             pts.tau = np.real(aux["tau"])
             pts.slip = np.asarray(aux["slip"])
@@ -549,12 +622,51 @@ def _tile(pts: PointSet, k: int) -> PointSet:
     """``k`` copies of the points, one after the other (batched complex-step perturbations)."""
     vtx = pts.vertex if len(pts.vertex) == len(pts.eta) else np.zeros(len(pts.eta), np.int8)
     return PointSet(np.tile(pts.facet, k), np.tile(pts.xi, k), np.tile(pts.w, k), np.tile(pts.master, k),
-                    np.tile(pts.eta, k), vertex=np.tile(vtx, k))
+                    np.tile(pts.eta, k), vertex=np.tile(vtx, k), lock_a=np.tile(_lock(pts.lock_a, pts), k),
+                    lock_s=np.tile(_lock(pts.lock_s, pts), k))
 
 
 def _subset(pts: PointSet, sel: np.ndarray) -> PointSet:
     vtx = pts.vertex[sel] if len(pts.vertex) == len(pts.eta) else np.zeros(int(np.count_nonzero(sel)), np.int8)
-    return PointSet(pts.facet[sel], pts.xi[sel], pts.w[sel], pts.master[sel], pts.eta[sel], vertex=vtx)
+    return PointSet(pts.facet[sel], pts.xi[sel], pts.w[sel], pts.master[sel], pts.eta[sel], vertex=vtx,
+                    lock_a=_lock(pts.lock_a, pts)[sel], lock_s=_lock(pts.lock_s, pts)[sel])
+
+
+def _lock(lock: np.ndarray, pts: PointSet) -> np.ndarray:
+    """The frozen states of the points, all free (``-1``) when none were set."""
+    return lock if len(lock) == len(pts.eta) else np.full(len(pts.eta), -1, np.int8)
+
+
+def _switch(g: np.ndarray, lock: np.ndarray, band: np.ndarray | float) -> np.ndarray:
+    """Closed gaps: free points (``lock < 0``) ``g <= 0``; held closed (1) ``g <= band``; held open (0) ``g < -band``."""
+    lock = _lock_like(lock, g)
+    return np.where(lock < 0, g <= 0, np.where(lock == 1, g <= band, g < -band))
+
+
+def _lock_like(lock: np.ndarray, value: np.ndarray) -> np.ndarray:
+    return lock if len(lock) == len(value) else np.full(len(value), -1, np.int8)
+
+
+def _return_map(tau_trial: np.ndarray, p: np.ndarray, mu: float, lock: np.ndarray, band: float):
+    """:func:`~crackkit.contact.friction.return_map` with the stick/slip state held within ``band``.
+
+    Free points (``lock < 0``) follow the Coulomb criterion; a point held
+    sticking (0) slips only when ``|tau_trial| > (1 + band) mu p``, one held
+    slipping (1) sticks only when ``|tau_trial| < (1 - band) mu p``. Tension
+    (``p < 0``, a point held closed just beyond contact) gives no friction limit.
+    """
+    lock = _lock_like(lock, np.real(tau_trial))
+    if not np.any(lock >= 0):
+        return return_map(tau_trial, p, mu)
+    tr = np.real(tau_trial)
+    s = np.sign(tr)
+    limit = mu * np.where(np.real(p) > 0, p, 0.0 * p)
+    lim = np.real(limit)
+    slip = np.where(lock < 0, np.abs(tr) > lim,
+                    np.where(lock == 1, np.abs(tr) > (1 - band) * lim, np.abs(tr) > (1 + band) * lim))
+    tau = np.where(slip, s * limit, tau_trial)
+    dg = np.where(slip, s * tau_trial - limit, 0.0)
+    return tau, slip, dg
 
 
 def assemble_pairs(pairs, u: np.ndarray, ndofs: int, rigid_offsets: list, tangent: bool = True):

@@ -37,6 +37,7 @@ import scipy.sparse as sp
 from ..errors import ParameterError, SolverError
 from ..nonlinear import KeptFactorization, Reducer
 from .bodies import Body, MultiBody, RigidSurface
+from .diagnostics import DIAGNOSTIC_COLUMNS, EventTracker, diagnose, step_diagnostics
 from .segment import ContactPair, assemble_pairs
 
 __all__ = ["PairSpec", "ContactSetup", "ContactModel", "StepRecord", "ContactResult", "solve"]
@@ -127,6 +128,22 @@ class ContactModel:
         self.mb = MultiBody(bodies, rigid)
         self.specs = list(pairs)
         self.pairs = [self._make(s) for s in self.specs]
+        #: active-set and stick/slip flips between the tangent evaluations of the current increment
+        self.tracker = EventTracker(len(self.pairs))
+
+    # -- event control (the optional hooks of :class:`crackkit.nonlinear.NonlinearModel`) ----------
+    def freeze_events(self, frozen: bool) -> None:
+        """Hold (True) or release (False) the gap and stick/slip state of every pair (see ``ContactPair.freeze``)."""
+        for pr in self.pairs:
+            pr.freeze(frozen)
+
+    def events(self, trial: object = None) -> int:
+        """Active-set and stick/slip flips made by the last tangent evaluation."""
+        return self.tracker.last
+
+    def diagnostics(self, x: np.ndarray) -> dict:
+        """Per-step diagnostics at ``x`` (see :func:`crackkit.contact.diagnostics.step_diagnostics`)."""
+        return step_diagnostics(self, x)
 
     def _make(self, s: PairSpec) -> ContactPair:
         slave = self.mb.surface(s.slave, s.slave_boundaries)
@@ -183,6 +200,7 @@ class ContactModel:
                                                self.rigid_offsets(t), tangent)
         if tangent:
             K = (K + Kc).tocsr()
+            self.tracker.update(self.pairs)
         nonsym = bool(nonsym) or not self.mb.symmetric_cohesive
         return r + rc, K, {"ref_u": float(np.hypot(ref_u, ref_c)), "ref_p": ref_p, "nonsym": nonsym}
 
@@ -269,6 +287,8 @@ class StepRecord:
     U_G: float = 0.0
     #: whether the model has cohesive interfaces (``row`` then has ``U_coh``, ``U_G``)
     cohesive: bool = False
+    #: per-step diagnostics (:func:`crackkit.contact.diagnostics.step_diagnostics`)
+    diagnostics: dict = field(default_factory=dict)
 
     def row(self) -> dict:
         r = {"step": self.step, "t": self.t, "iterations": self.iterations, "cutbacks": self.cutbacks,
@@ -282,6 +302,9 @@ class StepRecord:
                 r[f"{name}:{k}"] = f[k]
         for k, v in self.reactions.items():
             r[k] = v
+        for k in DIAGNOSTIC_COLUMNS:
+            r[k] = self.diagnostics.get(k, 0)
+        r.update({k: v for k, v in self.diagnostics.items() if k not in r})
         return r
 
 
@@ -358,12 +381,40 @@ def _solve_free(model: ContactModel, K: sp.spmatrix, free: np.ndarray, b: np.nda
 
 def newton(model: ContactModel, x0: np.ndarray, t: float, *, max_iter: int = 30, rtol: float = 1e-8,
            atol: float = 1e-14, backend: str = "auto", line_search: bool = True,
-           guess: np.ndarray | None = None):
+           guess: np.ndarray | None = None, freeze_after: int | None = None, max_thaws: int = 2):
     """Equilibrium at time ``t`` from ``x0``: ``(ok, x, iterations, residual history, message)``.
 
     ``guess`` (a predicted solution) replaces ``x0`` as the starting point of
     the iteration; ``x0`` is what a failure returns.
+
+    Event control: after ``freeze_after`` iterations, if the contact set still
+    switched in the last two, the gap and stick/slip state of the pairs is held
+    (:meth:`ContactModel.freeze_events`: switches only beyond the hysteresis
+    bands of the pairs). A state converged while held is released and tested
+    again (the Newton iterates on if the released set moves), at most
+    ``max_thaws`` times; after that the held equilibrium is accepted (its
+    switches chatter within the bands). ``None`` switches it off. The flips of
+    the increment are counted on ``model.tracker``; a failure's message names
+    the diagnostics that went wrong (:func:`crackkit.contact.diagnostics.diagnose`).
     """
+    model.tracker.reset()
+    try:
+        return _newton(model, x0, t, max_iter, rtol, atol, backend, line_search, guess, freeze_after, max_thaws)
+    finally:
+        model.freeze_events(False)
+
+
+def _failed(model: ContactModel, x0: np.ndarray, x: np.ndarray, it: int, hist: list, why: str,
+            start_inside: int | None):
+    """The failure tuple of :func:`newton`, its message extended by the diagnostics at ``x``."""
+    try:
+        diag = diagnose(model, x, start_inside)
+    except Exception:  # the diagnostics must never hide the failure itself
+        diag = ""
+    return False, x0, it, hist, f"{why} [{diag}]" if diag else why
+
+
+def _newton(model, x0, t, max_iter, rtol, atol, backend, line_search, guess, freeze_after, max_thaws):
     mb = model.mb
     fixed, vals = mb.fixed(t)
     free = np.setdiff1d(np.arange(mb.ndofs), fixed)
@@ -382,15 +433,18 @@ def newton(model: ContactModel, x0: np.ndarray, t: float, *, max_iter: int = 30,
     dx = None
     back = 0
     it = 0
+    frozen, thaws, start_inside = False, 0, None
     while it <= max_iter:
         try:
             r, K, info = model.residual(x, t, tangent=True)
         except (SolverError, FloatingPointError) as exc:
-            return False, x0, it, hist, str(exc)
+            return _failed(model, x0, x, it, hist, str(exc), start_inside)
+        if start_inside is None:
+            start_inside = sum(int(np.count_nonzero(pr.last.inside)) for pr in model.pairs if pr.last is not None)
         r = r - f
         rf = r[free]
         if not np.all(np.isfinite(rf)):
-            return False, x0, it, hist, "non-finite residual"
+            return _failed(model, x0, x, it, hist, "non-finite residual", start_inside)
         ru = float(np.linalg.norm(rf[is_u]))
         rp = float(np.linalg.norm(rf[~is_u])) if (~is_u).any() else 0.0
         res = float(np.hypot(ru, rp))
@@ -404,15 +458,24 @@ def newton(model: ContactModel, x0: np.ndarray, t: float, *, max_iter: int = 30,
         ok_u = ru <= rtol * ref or ru <= atol + floor_u
         ok_p = rp <= max(rtol * info["ref_p"], atol + floor_p) if (~is_u).any() else True
         if it > 0 and ok_u and ok_p:
+            if frozen and thaws < max_thaws:
+                # converged with the contact set held: release it and test the same state again
+                model.freeze_events(False)
+                frozen, thaws, prev = False, thaws + 1, None
+                continue
             return True, x, it, hist, ""
         if it == max_iter:
             break
+        if (freeze_after is not None and not frozen and it >= freeze_after and thaws < max_thaws
+                and any(model.tracker.per_evaluation[-2:])):
+            model.freeze_events(True)  # from the state just evaluated
+            frozen = True
         try:
             dx = _solve_free(model, K, free, -rf, backend, not info["nonsym"])
         except SolverError as exc:
-            return False, x0, it, hist, str(exc)
+            return _failed(model, x0, x, it, hist, str(exc), start_inside)
         if not np.all(np.isfinite(dx)):
-            return False, x0, it, hist, "non-finite update"
+            return _failed(model, x0, x, it, hist, "non-finite update", start_inside)
         prev = res
         x_prev = x.copy()
         cycling = line_search and len(hist) >= 6 and min(hist[-3:]) > 0.5 * min(hist[:-3])
@@ -437,14 +500,15 @@ def newton(model: ContactModel, x0: np.ndarray, t: float, *, max_iter: int = 30,
         else:
             x[free] += dx
         it += 1
-    return False, x0, max_iter, hist, f"no convergence in {max_iter} iterations (residual {hist[-1]:.3g})"
+    return _failed(model, x0, x, max_iter, hist, f"no convergence in {max_iter} iterations (residual {hist[-1]:.3g})",
+                   start_inside)
 
 
 def solve(model: ContactModel, *, t_end: float = 1.0, steps: int = 10, max_iter: int = 30, rtol: float = 1e-8,
           dt_min: float | None = None, backend: str = "auto", on_step: Callable | None = None,
           progress: Callable | None = None, x0: np.ndarray | None = None,
           event_fraction: float | None = 0.25, event_min: float = 1.0 / 16,
-          predictor: bool = True, seat_substeps: int = 0) -> ContactResult:
+          predictor: bool = True, seat_substeps: int = 0, freeze_after: int | None = None) -> ContactResult:
     """Run the schedule ``0 -> t_end`` in ``steps`` increments (cut back on failure).
 
     Parameters
@@ -485,6 +549,10 @@ def solve(model: ContactModel, *, t_end: float = 1.0, steps: int = 10, max_iter:
         Friction is committed at every node (they are states of the path).
         Default ``0`` (off): conforming contact (a flat block on a plane) is
         linear from touch and needs none; :class:`ContactSetup` says it.
+    freeze_after : int, optional
+        Event control of the Newton (:func:`newton`); off by default: at 4 it
+        took the wedge-splitting step 2 from 27 to 22 iterations but made the
+        default Hertz case cut back (4 -> 15 steps, same final state).
     """
     if steps < 1:
         raise ParameterError("steps", steps, "an integer >= 1")
@@ -530,11 +598,11 @@ def solve(model: ContactModel, *, t_end: float = 1.0, steps: int = 10, max_iter:
             # secant predictor: extrapolate the last increment (steady sliding converges at once)
             guess = state["x"] + (t_new - state["t"]) / (state["t"] - state["t_prev"]) * (state["x"] - state["x_prev"])
         ok, x_new, its, hist, why = newton(model, state["x"], t_new, max_iter=max_iter, rtol=rtol,
-                                           backend=backend, guess=guess)
+                                           backend=backend, guess=guess, freeze_after=freeze_after)
         if not ok and guess is not None:
             model.restore(snap)
             ok, x_new, its, hist, why = newton(model, state["x"], t_new, max_iter=max_iter, rtol=rtol,
-                                               backend=backend)
+                                               backend=backend, freeze_after=freeze_after)
         if not ok and hidden:
             # an internal node that does not converge: drop the rest, step on as usual
             model.restore(snap)
@@ -553,6 +621,7 @@ def solve(model: ContactModel, *, t_end: float = 1.0, steps: int = 10, max_iter:
             continue
         # converged: bookkeeping at the new state (model.pairs[*].last holds its points)
         r_int, _, _ = model.residual(x_new, t_new, tangent=False)
+        diag = model.diagnostics(x_new)
         pair_forces = {pr.name: pr.forces() for pr in model.pairs}
         if not hidden and event_fraction is not None and dt > event_min * dt0 * (1 + 1e-9):
             jump = 0.0
@@ -608,7 +677,7 @@ def solve(model: ContactModel, *, t_end: float = 1.0, steps: int = 10, max_iter:
         n += 1
         rec = StepRecord(n, t_new, its, res.cutbacks, W, U_S, U_f, err, pair_forces,
                          _reactions(model, r_int, fixed), time.perf_counter() - t0, hist, U_coh, U_G,
-                         bool(mb.interfaces))
+                         bool(mb.interfaces), diag)
         res.steps.append(rec)
         prev_forces = pair_forces
         state = {"t": t_new, "x": x_new, "r_int": r_int, "f": f_new, "fixed": fixed, "W": W, "rig": rig, "off": off,

@@ -10,6 +10,8 @@ from ..errors import ParameterError
 from ..validate import choice, integer, number, poisson
 from .model import ContinuumModel
 from .newton import solve
+from ..materials.hyperelastic import NeoHookeanIncompressible
+from ..registry import installed_components as components
 
 __all__ = ["cantilever", "cook_membrane", "cook_mesh", "rectangle_mesh"]
 
@@ -31,12 +33,8 @@ def cook_mesh(n: int) -> skfem.MeshTri:
 
 def _make_material(material: Any, E: float, nu: float) -> Any:
     if material is None:
-        from ..materials.hyperelastic import NeoHookeanIncompressible
-
         return NeoHookeanIncompressible(E=E, nu=nu)
     if isinstance(material, str):
-        from ..registry import installed_components as components
-
         return components().materials.create(material, E=E, nu=nu)
     return material
 

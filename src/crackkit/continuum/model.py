@@ -50,6 +50,8 @@ from ..errors import ParameterError, SolverError
 from ..materials.base import D2J, check_material, cofactor2, det2, volumetric_modulus
 from ..materials.linear_elastic import LinearElastic
 from ..validate import boolean, choice, integer
+from ..registry import installed_components as components
+from ..materials.hyperelastic import SaintVenantKirchhoff
 
 __all__ = ["ContinuumModel", "MIXED_NU_THRESHOLD", "resolve_material"]
 
@@ -81,16 +83,12 @@ def resolve_material(material: Any, large_deformation: bool) -> tuple[Any, str]:
         materials are refused.
     """
     if isinstance(material, str):
-        from ..registry import installed_components as components
-
         material = components().materials.create(material)
     check_material(material)
     if large_deformation:
         if material.kinematics == "finite":
             return material, ""
         if isinstance(material, LinearElastic) and material.plane == "strain":
-            from ..materials.hyperelastic import SaintVenantKirchhoff
-
             return (SaintVenantKirchhoff(E=material.E, nu=material.nu),
                     "linear-elastic promoted to saint-venant-kirchhoff for large deformation")
         raise ParameterError("large_deformation", True,

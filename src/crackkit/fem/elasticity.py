@@ -5,7 +5,7 @@
 the element matrices into a CSR matrix whose sparsity pattern (:mod:`crackkit.fem.pattern`) is
 computed once and cached, so re-assembling with new moduli only recomputes values. It also
 evaluates strains and stresses at the quadrature points, at the nodes, and at arbitrary points
-(point location in the mesh).
+(point location in the mesh: :mod:`crackkit.fem.locate`).
 
 Typical use::
 
@@ -34,8 +34,9 @@ import numpy as np
 import scipy.sparse as sp
 import skfem
 
-from ..errors import GeometryError, ParameterError
+from ..errors import ParameterError
 from ..linalg.storage import upper_with_diagonal
+from .locate import gradient_at_points, locate
 from .pattern import _is_interleaved, _Pattern
 
 __all__ = ["ElasticityAssembler", "stiffness"]
@@ -456,24 +457,8 @@ class ElasticityAssembler:
         return out
 
     def _locate(self, x: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """Mesh elements, basis-local element indices and reference coordinates of points."""
-        b = self.basis
-        mesh = b.mesh
-        try:
-            cells = mesh.element_finder(mapping=b.mapping)(x[0], x[1])
-        except ValueError as exc:
-            raise GeometryError(f"a point is outside the mesh: {exc}") from None
-        cells = np.asarray(cells)
-        if b.tind is not None:
-            lookup = -np.ones(mesh.nelements, dtype=np.int64)
-            lookup[b.tind] = np.arange(b.nelems)
-            local = lookup[cells]
-            if np.any(local < 0):
-                raise GeometryError("a point lies in an element outside the basis")
-        else:
-            local = cells
-        X = b.mapping.invF(x[:, :, None], tind=cells)        # (2, npts, 1)
-        return cells, local, X
+        """Mesh elements, basis-local element indices and reference coordinates of points (:func:`~crackkit.fem.locate.locate`)."""
+        return locate(self.basis, x)
 
     def gradient_at(self, u: np.ndarray, x: np.ndarray) -> np.ndarray:
         """``d u_i / d x_j`` at arbitrary points ``x`` (2, npts) -> (2, 2, npts).
@@ -483,18 +468,7 @@ class ElasticityAssembler:
         GeometryError
             If a point is outside the mesh.
         """
-        u = self._check_u(u)
-        x = np.atleast_2d(np.asarray(x, dtype=float))
-        if x.shape[0] != 2:
-            raise ParameterError("x", f"array of shape {x.shape}", "shape (2, npts)")
-        cells, local, X = self._locate(x)
-        b = self.basis
-        ed = b.dofs.element_dofs[:, cells]                   # (nb, npts)
-        H = np.zeros((2, 2, x.shape[1]))
-        for i in range(b.Nbfun):
-            g = b.elem.gbasis(b.mapping, X, i, tind=cells)[0].grad  # (2, 2, npts, 1)
-            H += u[ed[i]] * g[..., 0]
-        return H
+        return gradient_at_points(self.basis, self._check_u(u), x)
 
     def strain_at(self, u: np.ndarray, x: np.ndarray) -> np.ndarray:
         """Small strain at arbitrary points, (2, 2, npts)."""

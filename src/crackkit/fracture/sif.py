@@ -31,12 +31,14 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 import skfem
+import warnings
 
 from . import williams
-from ..errors import ParameterError
+from ..errors import ParameterError, SifDomainWarning
 from ..geometry import sides_of_path  # noqa: F401  (also its old home)
 from ..mesh import CrackMesh, TipInfo
 from .tipfit import fit_williams, side_branch
+from ..materials.base import volumetric_modulus
 
 
 @dataclass(frozen=True)
@@ -304,8 +306,6 @@ def interaction_integral(basis: skfem.Basis, u: np.ndarray, material, cmesh: Cra
     eps = 0.5 * (gl + np.swapaxes(gl, 0, 1))
     sig = material.stress(eps)
     if pressure is not None:
-        from ..materials.base import volumetric_modulus
-
         pressure = np.asarray(pressure, dtype=float)
         if pressure.shape != (mesh.p.shape[1],):
             raise ParameterError("pressure", f"shape {pressure.shape}", f"vertex values, shape ({mesh.p.shape[1]},)")
@@ -411,10 +411,6 @@ def warn_invalid(cmesh: CrackMesh, sifs: list, stacklevel: int = 2) -> None:
     stacklevel : int
         Passed to :func:`warnings.warn`.
     """
-    import warnings
-
-    from ..errors import SifDomainWarning
-
     for i, s in enumerate(sifs):
         if not getattr(s, "valid", True):
             warnings.warn(f"tip {i}: {s.reason}: K not reliable", SifDomainWarning, stacklevel=stacklevel + 1)

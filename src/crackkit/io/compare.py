@@ -6,6 +6,7 @@ import json
 from pathlib import Path
 
 import numpy as np
+from .writer import path_figsize, setup_path_axes
 
 
 def write_comparison(out: Path, problem: str, results: list[dict]):
@@ -25,12 +26,10 @@ def write_comparison(out: Path, problem: str, results: list[dict]):
     (out / "compare.json").write_text(json.dumps(
         [{"criterion": r["criterion"], "summary": r["summary"], "paths": r["paths"]} for r in results], indent=1,
         default=float))
-    import matplotlib
+    import matplotlib  # deferred: import cost
 
     matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    from .writer import path_figsize, setup_path_axes
+    import matplotlib.pyplot as plt  # deferred: import cost
 
     pts = [np.asarray(p, float).reshape(-1, 2) for r in results for p in r["paths"]]
     fig, ax = plt.subplots(figsize=path_figsize(np.vstack(pts) if pts else np.zeros((0, 2))))

@@ -115,7 +115,7 @@ class RunWriter:
         """
         if not self.fields:
             return None
-        import meshio  # deferred: its import costs ~0.3 s, and runs without fields never need it
+        import meshio  # deferred: import cost (~0.3 s, and runs without fields never need it)
 
         path = self.out / name
         path.parent.mkdir(parents=True, exist_ok=True)

@@ -22,6 +22,7 @@ from contextlib import contextmanager
 from pathlib import Path
 from typing import Any, Iterator
 
+from .._version import __version__
 from ..errors import OutputFolderError
 from .jsonio import jsonable as _jsonable
 
@@ -212,8 +213,6 @@ def summary_on_stop(out: str | Path | None, problem: Any) -> Iterator[None]:
     except BaseException as exc:
         folder = None if out is None else Path(out)
         if folder is not None and folder.is_dir() and not (folder / "summary.json").exists():
-            from .._version import __version__
-
             done = last_step(folder)
             try:
                 write_summary(folder, {"problem": getattr(problem, "name", str(problem)),

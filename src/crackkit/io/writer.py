@@ -45,7 +45,7 @@ def path_figsize(points: np.ndarray, base: float = 6.0) -> tuple[float, float]:
 
 def save_xy_plot(fig, ax, file: Path, xlabel: str, ylabel: str, title: str | None = None) -> None:
     """Label the axes (and title), add the legend, save ``file`` at 150 dpi and close the figure."""
-    import matplotlib.pyplot as plt
+    import matplotlib.pyplot as plt  # deferred: import cost
 
     ax.set_xlabel(xlabel)
     ax.set_ylabel(ylabel)
@@ -72,10 +72,10 @@ def plot_path(file: Path, mesh, paths, title: str):
     matplotlib.figure.Figure
         The (closed) figure: labelled ``x``, ``y``, equal aspect.
     """
-    import matplotlib
+    import matplotlib  # deferred: import cost
 
     matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    import matplotlib.pyplot as plt  # deferred: import cost
 
     pts = [np.asarray(c.points, float) for c in paths]
     if mesh is not None:
@@ -99,10 +99,10 @@ TIP_LINESTYLES = ("-", "--", ":", "-.")
 
 def plot_run(out: Path, result, sol=None) -> None:
     """PNG plots: the path over the final mesh; K_I, K_II and the criteria's angles vs crack length."""
-    import matplotlib
+    import matplotlib  # deferred: import cost
 
     matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    import matplotlib.pyplot as plt  # deferred: import cost
 
     plot_path(out / "path.png", None if sol is None else sol.cmesh.mesh, result.paths,
               path_title(result.problem, "crack path", result.options.criterion))

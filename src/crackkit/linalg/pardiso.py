@@ -66,7 +66,7 @@ def mkl_pardiso() -> Any:
         try:
             with warnings.catch_warnings():
                 warnings.simplefilter("ignore")
-                from pypardiso.pardiso_wrapper import PyPardisoSolver  # searches the whole prefix: slow
+                from pypardiso.pardiso_wrapper import PyPardisoSolver  # optional dependency (its import searches the whole prefix: slow)
                 lib = PyPardisoSolver().libmkl
         except Exception:  # ImportError, OSError: no MKL on this machine
             return None

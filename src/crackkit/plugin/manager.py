@@ -85,7 +85,7 @@ def load_entry_points(pm: pluggy.PluginManager) -> list[str]:
 
 def make_plugin_manager(autoload: bool | None = None, extra: Iterable[object] = ()) -> pluggy.PluginManager:
     """A fresh plug-in manager with the built-ins, entry points and ``extra`` plug-ins."""
-    from . import builtin
+    from . import builtin  # deferred: import cost (every built-in problem and analysis, ~0.5 s; not a circle)
 
     pm = pluggy.PluginManager("crackkit")
     pm.add_hookspecs(hookspecs)

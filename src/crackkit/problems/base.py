@@ -29,12 +29,15 @@ import inspect
 import math
 from dataclasses import dataclass, field
 from typing import Any, Callable, Sequence
+import difflib
 
 from ..errors import ParameterError, ProblemError, did_you_mean
 from ..fem.bc import Displacement, PointForce, Traction  # noqa: F401  (public: problem authors import them here)
 from ..geometry import CrackPath, Domain
-from ..registry import constructor_parameters
+from ..registry import constructor_parameters, installed_components as components
 from ..validate import boolean, choice, integer, number
+from ..continuum.model import resolve_material
+from ..materials.linear_elastic import LinearElastic
 
 # --- parameters ----------------------------------------------------------------
 
@@ -175,13 +178,9 @@ class Problem:
         problem's ``E``, ``nu`` are left out unless they were set explicitly; the
         problem's ``E``, ``nu`` then report the material's small-strain values.
         """
-        from ..registry import installed_components as components
-
         reg = components().materials
         mname = self.params["material"]
         if mname not in reg:
-            import difflib
-
             close = difflib.get_close_matches(str(mname), reg.names(), n=1, cutoff=0.5)
             hint = f" (did you mean {close[0]!r}?)" if close else ""
             raise ParameterError("material", mname,
@@ -230,8 +229,6 @@ class Problem:
                 if k in own and isinstance(getattr(lin, k, None), (int, float)):
                     self.params[k] = float(getattr(lin, k))
         if self.params.get("large_deformation"):
-            from ..continuum.model import resolve_material
-
             resolve_material(material, True)  # refuses what finite strain cannot use, naming the key
         self.material_params = extra
         self.params.update(extra)
@@ -342,7 +339,6 @@ class Problem:
         material = self.__dict__.get("_material")
         if material is not None:
             return material
-        from ..materials.linear_elastic import LinearElastic
 
         return LinearElastic(self.params["E"], self.params["nu"], self.params["plane"])
 

@@ -8,6 +8,7 @@ import numpy as np
 from ..errors import ParameterError
 from ..geometry import Domain
 from .base import Displacement, Param, Problem, Traction
+from ..continuum.cases import rectangle_mesh
 
 
 class Cantilever(Problem):
@@ -93,8 +94,6 @@ class Cantilever(Problem):
             The mesh with boundaries ``left``, ``right``, ``top``, ``bottom`` and
             the named points present as vertices (``tip`` = ``(L, 0)`` for even ``ny``).
         """
-        from ..continuum.cases import rectangle_mesh
-
         L, h = self.L, self.h
         nx, ny = self.cells
         tol = 1e-9 * max(L, h)

@@ -8,6 +8,8 @@ import numpy as np
 from ..errors import ParameterError
 from ..geometry import CrackPath, Domain
 from .base import Displacement, Param, Problem
+from ..registry import installed_components as components
+from ..cohesive.model import CohesiveCrack
 
 
 class CohesiveInclined(Problem):
@@ -69,7 +71,6 @@ class CohesiveInclined(Problem):
             raise ParameterError("a", self.a, "a crack (with its cohesive segments) that fits inside the plate")
         if not self.h_cohesive <= self.h:
             raise ParameterError("h_cohesive", self.h_cohesive, f"a size <= h = {self.h:g}")
-        from ..registry import installed_components as components
 
         components().cohesive_laws.get(self.law)
         if self.params["opening"] is None:
@@ -106,8 +107,6 @@ class CohesiveInclined(Problem):
         return [CrackPath(np.array([p0, p1]), interior=True)]
 
     def cohesive_cracks(self) -> list:
-        from ..cohesive.model import CohesiveCrack
-
         p0, p1, d = self._ends()
         c = self.a_cz
         path = CrackPath(np.array([p0 - c * d, p0, p1, p1 + c * d]), interior=True)
@@ -118,8 +117,6 @@ class CohesiveInclined(Problem):
         return [Displacement("top", uy=d), Displacement("bottom", uy=-d), Displacement("corner_left", ux=0.0)]
 
     def cohesive_law(self):
-        from ..registry import installed_components as components
-
         kw = {"Gc": self.Gc, "sigma_max": self.sigma_max}
         if self.K0 is not None:
             kw["K0"] = self.K0

@@ -8,6 +8,8 @@ import numpy as np
 from ..errors import ParameterError
 from ..geometry import CrackPath, Domain, Line
 from .base import Displacement, Param, Problem
+from ..registry import installed_components as components, parameter_names
+from ..cohesive.model import CohesiveCrack
 
 
 class DCB(Problem):
@@ -78,7 +80,6 @@ class DCB(Problem):
     def check(self) -> None:
         if not self.a0 < self.L - 2.0 * self.h:
             raise ParameterError("a0", self.a0, f"a pre-crack shorter than L - 2 h = {self.L - 2 * self.h:g}")
-        from ..registry import installed_components as components
 
         components().cohesive_laws.get(self.law)
         if self.params["opening"] is None:
@@ -97,8 +98,6 @@ class DCB(Problem):
         return [CrackPath(np.array([[0.0, 0.0], [self.a0, 0.0], [self.L, 0.0]]))]
 
     def cohesive_cracks(self) -> list:
-        from ..cohesive.model import CohesiveCrack
-
         return [CohesiveCrack(self.cracks()[0], free=((0.0, 0.0), (self.a0, 0.0)), grow_ends=())]
 
     def boundary_conditions(self) -> list:
@@ -116,9 +115,6 @@ class DCB(Problem):
         the onset kink of the bilinear law so sharp that Newton's iterations
         cycle whenever a new node reaches the strength.
         """
-        from ..registry import installed_components as components
-        from ..registry import parameter_names
-
         cls = components().cohesive_laws.get(self.law)
         kw = {"Gc": self.Gc, "sigma_max": self.sigma_max}
         accepted = parameter_names(cls)

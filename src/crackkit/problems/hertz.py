@@ -7,6 +7,8 @@ import numpy as np
 
 from ..geometry import Arc, Domain, Line
 from .base import Param, Problem
+from ..mesh import build_mesh
+from ..materials import LinearElastic, NeoHookean, NeoHookeanIncompressible, SaintVenantKirchhoff
 
 
 def hertz_2d(load: float, R: float, E_star: float) -> tuple[float, float]:
@@ -92,16 +94,12 @@ class Hertz(Problem):
         return Domain.rectangle(0.0, -D, W, 0.0, names=("bottom", "right", "top", "axis"))
 
     def _mesh(self, dom: Domain):
-        from ..mesh import build_mesh
-
         a = self.reference()["hertz_half_width"]
         hc = self.h_contact * a
         h = max(self.h * self.R, hc)
         return build_mesh(dom, [], h=h, h_tip=hc, refine=[(0.0, 0.0, hc, 1.6 * a)], growth=0.3)
 
     def material(self):
-        from ..materials import LinearElastic, NeoHookean, NeoHookeanIncompressible, SaintVenantKirchhoff
-
         laws = {"saint-venant-kirchhoff": SaintVenantKirchhoff, "neo-hookean": NeoHookean,
                 "neo-hookean-incompressible": NeoHookeanIncompressible}
         if self.law == "linear-elastic":
@@ -109,9 +107,10 @@ class Hertz(Problem):
         return laws[self.law](E=self.E, nu=self.nu)
 
     def contact_setup(self):
-        from ..contact import Body, Fix, Load, PairSpec, RigidSurface
-        from ..contact.bodies import curved_mesh
-        from ..contact.solver import ContactSetup
+        # contact pulls in scipy.spatial (~0.15 s): only the contact analysis needs it, not `import crackkit.api`
+        from ..contact import Body, Fix, Load, PairSpec, RigidSurface  # deferred: import cost
+        from ..contact.bodies import curved_mesh  # deferred: import cost
+        from ..contact.solver import ContactSetup  # deferred: import cost
 
         mat = self.material()
         half = 0.5 * self.load / self.R
@@ -145,7 +144,7 @@ class Hertz(Problem):
         positions); at Hertz strains of a few per cent the two differ by that
         much, so the comparison uses ``p j / j0`` at ``X``.
         """
-        from ..contact.search import shape
+        from ..contact.search import shape  # deferred: import cost
 
         pr = result.model.pairs[0]
         pts = pr.last

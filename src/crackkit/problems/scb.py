@@ -7,6 +7,7 @@ from ..errors import ParameterError
 from ..geometry import CrackPath, Domain, Line
 from .base import Displacement, Param, PointForce, Problem
 from .mirror import MirrorMixin
+from .measures import point_deflection
 
 
 #: Chords of the polygonal arc. The arc is built of straight pieces because the
@@ -123,8 +124,6 @@ class SemiCircularBend(MirrorMixin, Problem):
 
     def load_measure(self, sol) -> tuple[float, float]:
         """The load ``P`` and the load point's downward displacement (the supports do not move vertically)."""
-        from .measures import point_deflection
-
         return self.P, point_deflection(sol, "load")
 
     def mesh_controls(self) -> dict:

@@ -7,6 +7,7 @@ from ..errors import ParameterError
 from ..geometry import CrackPath, Domain
 from .base import Displacement, Param, Problem, Traction
 from .mirror import MirrorMixin
+from .measures import mean_boundary_displacement as mean
 
 
 class SENT(MirrorMixin, Problem):
@@ -56,8 +57,6 @@ class SENT(MirrorMixin, Problem):
 
     def load_measure(self, sol) -> tuple[float, float]:
         """End force ``sigma W`` (per unit thickness) and the elongation between the ends."""
-        from .measures import mean_boundary_displacement as mean
-
         return self.sigma * self.W, mean(sol, "top") - mean(sol, "bottom")
 
     def reference_validity(self) -> str:

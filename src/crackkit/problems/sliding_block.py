@@ -2,8 +2,10 @@
 from __future__ import annotations
 
 import numpy as np
+import skfem
 
 from .base import Param, Problem
+from ..materials import LinearElastic, NeoHookean, NeoHookeanIncompressible, SaintVenantKirchhoff
 
 
 class SlidingBlock(Problem):
@@ -40,8 +42,6 @@ class SlidingBlock(Problem):
     }
 
     def mesh(self):
-        import skfem
-
         W, H = self.W, self.H
         m = skfem.MeshTri.init_tensor(np.linspace(0.0, W, self.nx + 1), np.linspace(0.0, H, self.ny + 1))
         tol = 1e-9 * max(W, H)
@@ -51,8 +51,6 @@ class SlidingBlock(Problem):
                                   "right": lambda x: np.abs(x[0] - W) < tol})
 
     def material(self):
-        from ..materials import LinearElastic, NeoHookean, NeoHookeanIncompressible, SaintVenantKirchhoff
-
         laws = {"saint-venant-kirchhoff": SaintVenantKirchhoff, "neo-hookean": NeoHookean,
                 "neo-hookean-incompressible": NeoHookeanIncompressible}
         if self.law == "linear-elastic":
@@ -60,8 +58,9 @@ class SlidingBlock(Problem):
         return laws[self.law](E=self.E, nu=self.nu)
 
     def contact_setup(self):
-        from ..contact import Body, Fix, Load, PairSpec, RigidSurface
-        from ..contact.solver import ContactSetup
+        # contact pulls in scipy.spatial (~0.15 s): only the contact analysis needs it, not `import crackkit.api`
+        from ..contact import Body, Fix, Load, PairSpec, RigidSurface  # deferred: import cost
+        from ..contact.solver import ContactSetup  # deferred: import cost
 
         slip = self.slip
         q = self.normal_load / self.W
@@ -76,7 +75,7 @@ class SlidingBlock(Problem):
 
     def contact_summary(self, result) -> dict:
         """Forces, dissipation and the sliding distance of the bottom (pressure-weighted)."""
-        from ..contact.search import shape
+        from ..contact.search import shape  # deferred: import cost
 
         pr = result.model.pairs[0]
         last = result.steps[-1].pairs[pr.name]

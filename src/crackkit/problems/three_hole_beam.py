@@ -9,6 +9,7 @@ from ..errors import ParameterError
 from ..geometry import CrackPath, Domain, Hole
 from .base import Displacement, Param, PointForce, Problem
 from .mirror import MirrorMixin
+from .measures import point_deflection
 
 #: Beam length and depth (in).
 LENGTH, DEPTH = 20.0, 8.0
@@ -122,8 +123,6 @@ class ThreeHoleBeam(MirrorMixin, Problem):
 
     def load_measure(self, sol) -> tuple[float, float]:
         """The load ``P`` and the load point's downward displacement (the supports do not move vertically)."""
-        from .measures import point_deflection
-
         return self.P, point_deflection(sol, "load")
 
     def mesh_controls(self) -> dict:

@@ -30,6 +30,12 @@ import numpy as np
 from ..errors import ParameterError
 from .base import Param
 from .wedge_splitting import WedgeSplitting
+from ..geometry import CrackPath, Domain, Line
+from ..cohesive.model import CohesiveCrack
+from ..mesh import build_mesh
+from ..contact import Body, Fix, PairSpec, RigidSurface
+from ..contact.cohesive import CohesiveSpec
+from ..contact.solver import ContactSetup
 
 __all__ = ["WedgeGrowth"]
 
@@ -77,8 +83,6 @@ class WedgeGrowth(WedgeSplitting):
     # -- geometry ------------------------------------------------------------------
     def domain(self):
         """The whole block with its groove; named point ``centre`` (0, 0) holds ``u_x``."""
-        from ..geometry import Domain, Line
-
         W2, H, ym = 0.5 * self.W, self.H, self.y_mouth
         xc, yc = self.groove_corner()
         b = xc + self.load_face * math.tan(self.alpha)
@@ -91,16 +95,11 @@ class WedgeGrowth(WedgeSplitting):
 
     def growing_cracks(self) -> list:
         """The initial crack: mouth, pre-crack tip, end of the short cohesive segment; grows at its tip."""
-        from ..cohesive.model import CohesiveCrack
-        from ..geometry import CrackPath
-
         path = CrackPath(np.array([[0.0, self.y_mouth], [0.0, self.y_precrack_tip], [0.0, self.y_tip]]))
         return [CohesiveCrack(path, free=self.free_part(), grow_ends=(-1,))]
 
     def crack_mesh(self, cracks: Sequence):
         """gmsh mesh of the block around the paths: ``h_cohesive`` along the crack and at its tip."""
-        from ..mesh import build_mesh
-
         hc = self.h_cohesive
         xc, yc = self.groove_corner()
         b = xc + self.load_face * math.tan(self.alpha)
@@ -115,8 +114,6 @@ class WedgeGrowth(WedgeSplitting):
     # -- model -----------------------------------------------------------------------
     def wedge(self):
         """The rigid wedge of :class:`WedgeSplitting`, travelling along its tilted axis."""
-        from ..contact import RigidSurface
-
         rs = super().wedge()
         tr, a = self.travel, math.radians(self.tilt_deg)
         return RigidSurface(rs.name, rs.points, side=rs.side,
@@ -125,10 +122,6 @@ class WedgeGrowth(WedgeSplitting):
 
     def contact_setup(self, cracks: Sequence | None = None):
         """The setup for the given crack paths (default the initial ones)."""
-        from ..contact import Body, Fix, PairSpec
-        from ..contact.cohesive import CohesiveSpec
-        from ..contact.solver import ContactSetup
-
         cracks = list(self.growing_cracks() if cracks is None else cracks)
         mesh = self.crack_mesh(cracks)
         specs = [CohesiveSpec(self.cohesive_law(), crack=k, free=c.free) for k, c in enumerate(cracks)]

@@ -13,9 +13,17 @@ from __future__ import annotations
 import math
 
 import numpy as np
+import skfem
 
 from ..errors import ParameterError
 from .base import Param, Problem
+from ..registry import installed_components as components, parameter_names
+from ..geometry import Domain, Line
+from ..mesh import build_mesh
+from ..materials import LinearElastic, NeoHookean
+from ..contact import Body, Fix, PairSpec, RigidSurface
+from ..contact.cohesive import CohesiveSpec
+from ..contact.solver import ContactSetup
 
 __all__ = ["WedgeSplitting", "mirrored_mesh"]
 
@@ -42,8 +50,6 @@ def mirrored_mesh(half: object, crack_y: tuple[float, float], tol: float = 1e-9)
     mirror : ndarray of int
         Vertex ``k`` of the right half has its mirror image at ``mirror[k]``.
     """
-    import skfem
-
     m = getattr(half, "mesh", half)
     p, t = m.p, m.t
     scale = float(np.max(np.abs(p)))
@@ -168,7 +174,6 @@ class WedgeSplitting(Problem):
                                  "tip must not reach the slot bottom)")
         if not self.h_cohesive <= self.h:
             raise ParameterError("h_cohesive", self.h_cohesive, f"<= h = {self.h:g}")
-        from ..registry import installed_components as components
 
         components().cohesive_laws.get(self.law)
 
@@ -196,8 +201,6 @@ class WedgeSplitting(Problem):
         return self.y_precrack_tip - self.ligament
 
     def half_domain(self):
-        from ..geometry import Domain, Line
-
         W2, H, ym, yp, yt = 0.5 * self.W, self.H, self.y_mouth, self.y_precrack_tip, self.y_tip
         xc, yc = self.groove_corner()
         b = xc + self.load_face * math.tan(self.alpha)
@@ -224,8 +227,6 @@ class WedgeSplitting(Problem):
         ``groove_left`` (slot walls), ``slot_bottom``, ``crack0_plus`` (the face of the right half) and
         ``crack0_minus`` (left half), both along pre-crack and ligament.
         """
-        from ..mesh import build_mesh
-
         hc = self.h_cohesive
         ys = np.arange(self.y_tip, self.y_mouth + 1e-12, 1.5 * hc)
         refine = [(0.0, float(y), hc, hc) for y in ys]
@@ -264,17 +265,12 @@ class WedgeSplitting(Problem):
 
     # -- model -----------------------------------------------------------------------
     def material(self):
-        from ..materials import LinearElastic, NeoHookean
-
         if self.large_deformation:
             return NeoHookean(E=self.E, nu=self.nu)
         return LinearElastic(self.E, self.nu, self.plane)
 
     def cohesive_law(self):
         """The ligament's law; ``K0`` defaults to ``25 E / W`` (onset opening ``sigma_max / K0``)."""
-        from ..registry import installed_components as components
-        from ..registry import parameter_names
-
         cls = components().cohesive_laws.get(self.law)
         kw = {"Gc": self.Gc, "sigma_max": self.sigma_max}
         accepted = parameter_names(cls)
@@ -284,8 +280,6 @@ class WedgeSplitting(Problem):
 
     def wedge(self):
         """The rigid wedge polyline (blunt flat tip), moving down by ``travel * t``."""
-        from ..contact import RigidSurface
-
         a, ym, H = self.alpha, self.y_mouth, self.H
         xc, yc = self.groove_corner()
         yf = ym + self.tip_clearance
@@ -296,10 +290,6 @@ class WedgeSplitting(Problem):
         return RigidSurface("wedge", pts, side="right", motion=lambda t: (0.0, -travel * min(max(t, 0.0), 1.0)))
 
     def contact_setup(self):
-        from ..contact import Body, Fix, PairSpec
-        from ..contact.cohesive import CohesiveSpec
-        from ..contact.solver import ContactSetup
-
         mesh = self.mesh()
         tol = 1e-9 * max(self.W, self.H)
         centre = lambda x: (np.abs(x[0]) < tol) & (np.abs(x[1]) < tol)  # noqa: E731
