@@ -8,9 +8,14 @@
 * :mod:`~crackkit.contact.search` -- vectorised search (k-d tree + boxes,
   closest-point projections, mortar segmentation).
 * :mod:`~crackkit.contact.segment` -- segment-to-segment penalty formulation with
-  complex-step consistent tangents; node-to-segment for comparison.
+  complex-step consistent tangents; node-to-segment for comparison. Its parts:
+  :mod:`~crackkit.contact.points` (point sets, quadrature, search),
+  :mod:`~crackkit.contact.kernel` (local residual and tangent),
+  :mod:`~crackkit.contact.events` (frozen gap and stick/slip states, hysteresis).
 * :mod:`~crackkit.contact.friction` -- Coulomb return mapping and its history.
-* :mod:`~crackkit.contact.solver` -- Newton with line search, cut-back, energy balance.
+* :mod:`~crackkit.contact.solver` -- Newton with line search, cut-back, energy balance;
+  the model in :mod:`~crackkit.contact.model` (``PairSpec``, ``ContactSetup``,
+  ``ContactModel``), step records and energy bookkeeping in :mod:`~crackkit.contact.energy`.
 * :mod:`~crackkit.analyses.contact` -- ``crackkit run`` for ``analysis = "contact"`` problems.
 
 See ``docs/contact.md``.

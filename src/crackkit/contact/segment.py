@@ -37,63 +37,30 @@ differentiation* of the vectorised local residual: one complex evaluation per
 local node coordinate, no subtractive cancellation, exact to round-off. The
 frictionless tangent is the Hessian of ``Pi_N`` and is symmetrised; with
 friction the tangent is non-symmetric and is factorised as such.
+
+The pair is put together from one module per concept: the points, their
+quadrature and search (:mod:`~crackkit.contact.points`), the local residual
+and tangent kernels (:mod:`~crackkit.contact.kernel`) and the frozen
+(event-control) states (:mod:`~crackkit.contact.events`).
 """
 from __future__ import annotations
-
-from dataclasses import dataclass, field
 
 import numpy as np
 import scipy.sparse as sp
 
 from ..errors import ParameterError
 from .bodies import Surface
-from .friction import FrictionHistory, return_map
-from .search import (candidate_pairs, closest_master, facet_boxes, inside_test, master_boxes, nearest_master, project,
-                     segment_breaks, shape)
-from .smoothing import SMOOTHING, full_basis, hermite_control, patch_nodes, topology
+from .events import EventControl, _lock_like, _return_map, _switch  # noqa: F401 (the helpers re-exported)
+from .friction import FrictionHistory, return_map  # noqa: F401
+from .kernel import PenaltyKernel
+from .points import _GAUSS, PointSearch, PointSet, _lock, _subset, _tile  # noqa: F401
+from .search import shape
+from .smoothing import SMOOTHING
 
 __all__ = ["ContactPair", "PointSet"]
 
-_GAUSS = {n: np.polynomial.legendre.leggauss(n) for n in range(1, 9)}
 
-
-@dataclass
-class PointSet:
-    """Slave points of one evaluation (real values, for output and bookkeeping)."""
-
-    facet: np.ndarray
-    xi: np.ndarray
-    w: np.ndarray
-    master: np.ndarray
-    eta: np.ndarray
-    x: np.ndarray = field(default_factory=lambda: np.zeros((0, 2)))
-    gap: np.ndarray = field(default_factory=lambda: np.zeros(0))
-    p: np.ndarray = field(default_factory=lambda: np.zeros(0))
-    tau: np.ndarray = field(default_factory=lambda: np.zeros(0))
-    wj: np.ndarray = field(default_factory=lambda: np.zeros(0))
-    slip: np.ndarray = field(default_factory=lambda: np.zeros(0, bool))
-    dgamma: np.ndarray = field(default_factory=lambda: np.zeros(0))
-    normal: np.ndarray = field(default_factory=lambda: np.zeros((0, 2)))
-    tangent: np.ndarray = field(default_factory=lambda: np.zeros((0, 2)))
-    S: np.ndarray = field(default_factory=lambda: np.zeros(0))
-    stretch: np.ndarray = field(default_factory=lambda: np.ones(0))
-    #: -1 / +1: inside the master body at a sharp vertex (the start / end of ``master``), else 0
-    vertex: np.ndarray = field(default_factory=lambda: np.zeros(0, np.int8))
-    #: the point was found inside the master body by the inside test
-    inside: np.ndarray = field(default_factory=lambda: np.zeros(0, bool))
-    #: frozen gap state (event control): -1 free, 0 held open, 1 held closed
-    lock_a: np.ndarray = field(default_factory=lambda: np.zeros(0, np.int8))
-    #: frozen friction state (event control): -1 free, 0 held sticking, 1 held slipping
-    lock_s: np.ndarray = field(default_factory=lambda: np.zeros(0, np.int8))
-    #: the point carries a force (closed gap; with event control the frozen state decides)
-    closed: np.ndarray = field(default_factory=lambda: np.zeros(0, bool))
-
-    @property
-    def active(self) -> np.ndarray:
-        return self.p > 0
-
-
-class ContactPair:
+class ContactPair(PointSearch, EventControl, PenaltyKernel):
     """Contact of a slave surface on a master surface.
 
     Parameters
@@ -198,47 +165,6 @@ class ContactPair:
         #: points x local coordinates evaluated at once by the complex-step tangent
         self._chunk = 20000
 
-    # -- master geometry ------------------------------------------------------------
-    @property
-    def master(self) -> Surface:
-        return self._master
-
-    @master.setter
-    def master(self, surface: Surface) -> None:
-        self._master = surface
-        self._topology()
-
-    @property
-    def smoothing(self) -> str:
-        """Master geometry, ``"none"`` (the facets) or ``"hermite"`` (C1 smoothing); settable."""
-        return self._smoothing
-
-    @smoothing.setter
-    def smoothing(self, mode: str) -> None:
-        if mode not in SMOOTHING:
-            raise ParameterError("smoothing", mode, "one of " + ", ".join(map(repr, SMOOTHING)))
-        self._smoothing = mode
-        self._topology()
-
-    def _topology(self) -> None:
-        m = self._master
-        smooth = self._smoothing == "hermite"
-        self.topo = topology(m.X, m.verts, m.L0, smooth=smooth, corner_deg=self.corner_deg)
-        self._basis = full_basis(m.nn) if smooth else None
-
-    def control(self, xm: np.ndarray) -> np.ndarray:
-        """Current master geometry of every facet: its nodes, or with smoothing its control arrays."""
-        if self._basis is None:
-            return xm
-        P = patch_nodes(xm, self.topo, np.arange(len(xm)))
-        return hermite_control(P, self.master.nn, self.topo.w_prev, self.topo.w_next)
-
-    def _patch(self, xm: np.ndarray, facets: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Master nodes and dofs seen by the points of ``facets``: the facet, with smoothing its neighbours too."""
-        if self._basis is None:
-            return xm[facets], self.master.dofs[facets]
-        return patch_nodes(xm, self.topo, facets, self.master.dofs)
-
     def reset(self) -> None:
         """Forget the friction history and the dissipation (a fresh start)."""
         self.history = FrictionHistory.empty(len(self.slave.X), self.history.xi)
@@ -246,224 +172,6 @@ class ContactPair:
         self.last = None
         self._prev_master = None
         self._frozen = None
-
-    # -- event control --------------------------------------------------------------------
-    @property
-    def n_keys(self) -> int:
-        """Size of the fixed grid of point keys (slave facets times history points)."""
-        return len(self.slave.X) * len(self.history.xi)
-
-    def point_keys(self, pts: PointSet) -> np.ndarray:
-        """Key of each point on the fixed grid of the history points of its slave facet.
-
-        Fixed quadrature points (frictional, node-to-segment) are their own
-        keys; segmented points (which move with the segmentation) take the key
-        of the nearest history point, so the states of two evaluations compare.
-        """
-        hxi = self.history.xi
-        k = np.argmin(np.abs(pts.xi[:, None] - hxi[None, :]), axis=1) if len(pts.xi) else np.zeros(0, np.int64)
-        return pts.facet * len(hxi) + k
-
-    def key_state(self, pts: PointSet | None = None) -> tuple[np.ndarray, np.ndarray]:
-        """``(closed, slipping)`` on the key grid (a key is closed if any of its points is)."""
-        pts = self.last if pts is None else pts
-        n = self.n_keys
-        if pts is None or len(pts.facet) == 0:
-            return np.zeros(n, bool), np.zeros(n, bool)
-        keys = self.point_keys(pts)
-        closed = pts.closed if len(pts.closed) == len(keys) else pts.p > 0
-        act = np.bincount(keys, weights=closed.astype(float), minlength=n) > 0
-        slip = np.bincount(keys, weights=(closed & pts.slip).astype(float), minlength=n) > 0
-        return act, slip & (self.mu > 0)
-
-    def freeze(self, frozen: bool) -> None:
-        """Hold (True) the gap and stick/slip state of the last evaluation, or release it (False).
-
-        While held, a point switches only beyond the hysteresis bands: a closed
-        point opens when ``g > gap_band h``, an open one closes when ``g <
-        -gap_band h`` (so no penetration deeper than the band is ever ignored);
-        a sticking point slips when ``|tau_trial| > (1 + slip_band) mu p``, a
-        slipping one sticks when ``|tau_trial| < (1 - slip_band) mu p``.
-        """
-        self._frozen = self.key_state() if frozen and self.last is not None else None
-
-    def _locks(self, pts: PointSet) -> None:
-        """Set the frozen states of the points (``-1``: free)."""
-        n = len(pts.facet)
-        if self._frozen is None or n == 0:
-            pts.lock_a = np.full(n, -1, np.int8)
-            pts.lock_s = np.full(n, -1, np.int8)
-            return
-        act, slip = self._frozen
-        keys = self.point_keys(pts)
-        ok = keys < len(act)
-        kk = np.where(ok, keys, 0)
-        pts.lock_a = np.where(ok, act[kk], False).astype(np.int8)
-        pts.lock_s = np.where(ok, slip[kk], False).astype(np.int8)
-
-    # -- geometry -------------------------------------------------------------------
-    def positions(self, u: np.ndarray, rigid_offset: np.ndarray | None) -> tuple[np.ndarray, np.ndarray]:
-        xs = self.slave.current(u)
-        xm = self.master.current(u, rigid_offset)
-        return xs, xm
-
-    def _candidates(self, xs, xm):
-        return candidate_pairs(facet_boxes(xs, self.reach), master_boxes(xm, self.master.nn, self.reach))
-
-    def _deep(self, xs: np.ndarray, xm: np.ndarray, pair_s: np.ndarray) -> np.ndarray:
-        """Slave facets without candidates inside the master's bounding box (they may lie deep inside it)."""
-        if not self.inside_test or len(xm) == 0:
-            return np.zeros(0, np.int64)
-        bm = master_boxes(xm, self.master.nn, 0.0)
-        lo, hi = bm[:, :2].min(axis=0), bm[:, 2:].max(axis=0)
-        bs = facet_boxes(xs, 0.0)
-        touch = np.all(bs[:, :2] <= hi, axis=1) & np.all(bs[:, 2:] >= lo, axis=1)
-        touch[pair_s] = False
-        f = np.nonzero(touch)[0]
-        if len(f) == 0:
-            return f
-        # no master facet within reach: the facet does not cross the master surface, so it lies
-        # wholly inside or outside the master body; its midpoint tells which
-        N, _, _ = shape(xs.shape[1], np.zeros(len(f)))
-        mid = np.einsum("na,naj->nj", N, xs[f])
-        f1, e1, _ = nearest_master(mid, xm, self.master.nn, basis=self._basis)
-        state, _, _ = inside_test(mid, xm, self.master.nn, f1, e1, self.topo.prev, self.topo.next,
-                                  self.topo.link_prev, self.topo.link_next, self._basis)
-        return f[state == 1]
-
-    def quadrature(self, xs: np.ndarray, xm: np.ndarray, pair_s: np.ndarray, pair_m: np.ndarray,
-                   extra: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """Slave points ``(facet, xi, w)`` of the facets that have candidates (and of ``extra`` facets)."""
-        facets = np.unique(pair_s if extra is None else np.concatenate([pair_s, extra]))
-        if len(facets) == 0:
-            e = np.zeros(0)
-            return np.zeros(0, np.int64), e, e
-        if self.scheme == "nts" or not self.segmented:
-            xi0, w0 = (self._nodal_xi, self._nodal_w) if self.scheme == "nts" else (self._fixed_xi, self._fixed_w)
-            k = len(xi0)
-            return np.repeat(facets, k), np.tile(xi0, len(facets)), np.tile(w0, len(facets))
-        bf, bxi = segment_breaks(xs, xm, pair_s, pair_m, self.reach)
-        f = np.concatenate([facets, facets, bf])
-        x = np.concatenate([-np.ones(len(facets)), np.ones(len(facets)), bxi])
-        o = np.lexsort((x, f))
-        f, x = f[o], x[o]
-        same = f[1:] == f[:-1]
-        a, b = x[:-1][same], x[1:][same]
-        fs = f[:-1][same]
-        keep = b - a > 1e-10
-        a, b, fs = a[keep], b[keep], fs[keep]
-        gx, gw = _GAUSS[self.n_gauss]
-        xi = (0.5 * (a + b))[:, None] + (0.5 * (b - a))[:, None] * gx[None, :]
-        w = (0.5 * (b - a))[:, None] * gw[None, :]
-        return np.repeat(fs, self.n_gauss), xi.ravel(), w.ravel()
-
-    def search(self, xs: np.ndarray, xm: np.ndarray, facet=None, xi=None, w=None) -> PointSet:
-        """Points (segmented quadrature, or the given ones) with their master facets."""
-        xm = self.control(xm)
-        pair_s, pair_m = self._candidates(xs, xm)
-        if facet is None:
-            facet, xi, w = self.quadrature(xs, xm, pair_s, pair_m, self._deep(xs, xm, pair_s))
-        N, dN, _ = shape(self.slave.nn, xi)
-        ps = np.einsum("na,naj->nj", N, xs[facet])
-        a = np.einsum("na,naj->nj", dN, xs[facet])
-        nrm = np.stack([a[:, 1], -a[:, 0]], axis=1) / np.linalg.norm(a, axis=1)[:, None]
-        key = prefer = None
-        if not self.segmented:  # fixed points: remember their master facets (hysteresis at kinks)
-            xi0 = self._nodal_xi if self.scheme == "nts" else self._fixed_xi
-            k = np.argmin(np.abs(xi[:, None] - xi0[None, :]), axis=1)
-            key = facet * len(xi0) + k
-            if self._prev_master is None or len(self._prev_master) != len(self.slave.X) * len(xi0):
-                self._prev_master = np.full(len(self.slave.X) * len(xi0), -1, np.int64)
-            prefer = self._prev_master[key]
-        hit = closest_master(ps, nrm, facet, xm, pair_s, pair_m, self.reach, cos_max=self.cos_max,
-                             prefer=prefer, basis=self._basis, nn=self.master.nn, topo=self.topo,
-                             inside=self.inside_test)
-        if key is not None:
-            self._prev_master[key] = hit.master
-        ok = hit.master >= 0
-        pts = PointSet(facet[ok], xi[ok], w[ok], hit.master[ok], hit.eta[ok], vertex=hit.vertex[ok],
-                       inside=hit.inside[ok])
-        self._locks(pts)
-        return pts
-
-    # -- local residual (complex-step safe) -----------------------------------------------
-    def _anchors(self, pts: PointSet):
-        Sa, ch = self.history.interpolate(pts.facet, pts.xi)
-        ok = np.isfinite(Sa) & (ch >= 0) & (ch == self.master.chain[pts.master])
-        return np.where(ok, Sa, 0.0), ok
-
-    def _local(self, xs, xm, pts: PointSet, Sa, fric_ok, full: bool = False):
-        ns = xs.shape[1]
-        N, dN, _ = shape(ns, pts.xi)
-        x_s = np.einsum("na,naj->nj", N, xs)
-        a = np.einsum("na,naj->nj", dN, xs)
-        j = np.sqrt(np.einsum("nj,nj->n", a, a))
-        nm = self.master.nn
-        smooth = self._basis is not None and xm.shape[1] == 3 * nm
-        vtx = pts.vertex if len(pts.vertex) == len(pts.eta) else np.zeros(len(pts.eta), np.int8)
-        eta = pts.eta.astype(x_s.dtype)
-        its = 3 if np.iscomplexobj(x_s) else 12
-        if smooth:  # C1 master: control arrays of the patch [previous, facet, next]
-            m = pts.master
-            Y, Mfun = hermite_control(xm, nm, self.topo.w_prev[m], self.topo.w_next[m], jacobian=True)
-            eta = project(x_s, Y, eta, iters=its, basis=self._basis)
-            eta = np.where(vtx != 0, vtx.astype(float), eta)
-            Nm, dNm, _ = self._basis(eta)
-            geo = Y
-        else:
-            if xm.shape[1] == 3:
-                eta = project(x_s, xm, eta, iters=its)
-            else:
-                eta = project(x_s, xm)
-            eta = np.where(vtx != 0, vtx.astype(float), eta)
-            Nm, dNm, _ = shape(xm.shape[1], eta)
-            geo = xm
-        x_m = np.einsum("nb,nbj->nj", Nm, geo)
-        tau_v = np.einsum("nb,nbj->nj", dNm, geo)
-        l = np.sqrt(np.einsum("nj,nj->n", tau_v, tau_v))
-        t = tau_v / l[:, None]
-        n = np.stack([t[:, 1], -t[:, 0]], axis=1)
-        if np.any(vtx != 0):  # inside at a sharp vertex: the gap is minus the distance to it
-            at = (vtx != 0)[:, None]
-            dv = x_m - x_s
-            dl = np.sqrt(np.einsum("nj,nj->n", dv, dv))
-            nv = dv / np.where(vtx != 0, dl, 1.0)[:, None]
-            n = np.where(at, nv, n)
-            t = np.where(at, np.stack([-n[:, 1], n[:, 0]], axis=1), t)
-        g = np.einsum("nj,nj->n", x_s - x_m, n)
-        closed = _switch(np.real(g), pts.lock_a, self.gap_band * self.slave.L0[pts.facet])
-        p = np.where(closed, -self.eps * g, 0.0 * g)
-        wj = pts.w * j
-        rs = (-(p * wj)[:, None, None] * N[:, :, None] * n[:, None, :]
-              + (p**2 / (2 * self.eps) * pts.w)[:, None, None] * dN[:, :, None] * (a / j[:, None])[:, None, :])
-        if smooth:
-            M = Mfun(eta)
-            rm = np.einsum("ncij,ni->ncj", M, (p * wj)[:, None] * n)
-        else:
-            rm = (p * wj)[:, None, None] * Nm[:, :, None] * n[:, None, :]
-        extra = {}
-        if self.mu > 0:
-            m = pts.master
-            half = 0.5 * self.master.L0[m]
-            S = self.master.S0[m] + (eta + 1.0) * half
-            stretch = l / half
-            dS = np.real(S) - Sa
-            Lc = self.master.chain_length[self.master.chain[m]]
-            wrap = np.where(self.master.chain_closed[self.master.chain[m]], Lc * np.round(dS / Lc), 0.0)
-            gT = stretch * (S - Sa - wrap)
-            tau, slip, dg = _return_map(self.eps_t * gT, p, self.mu, pts.lock_s, self.slip_band)
-            tau = np.where(fric_ok, tau, 0.0 * tau)
-            dg = np.where(fric_ok, dg, 0.0)
-            rs = rs + (tau * wj)[:, None, None] * N[:, :, None] * t[:, None, :]
-            if smooth:
-                rm = rm - np.einsum("ncij,ni->ncj", M, (tau * wj)[:, None] * t)
-            else:
-                rm = rm - (tau * wj)[:, None, None] * Nm[:, :, None] * t[:, None, :]
-            extra = {"tau": tau, "slip": slip & fric_ok, "dg": dg, "S": S, "stretch": stretch}
-        r = np.concatenate([rs, rm], axis=1)
-        if not full:
-            return r
-        return r, {"x": x_s, "g": g, "p": p, "wj": wj, "n": n, "t": t, "eta": eta, "closed": closed, **extra}
 
     # -- evaluation ----------------------------------------------------------------------
     def evaluate(self, u: np.ndarray, rigid_offset: np.ndarray | None = None, tangent: bool = True
@@ -490,52 +198,6 @@ class ContactPair:
         if tangent and act.any():
             trip = self._tangent(XS[act], XM[act], _subset(pts, act), Sa[act], fok[act], ld)
         return ld.ravel(), vals.ravel(), trip, pts
-
-    def _tangent(self, XS, XM, pts, Sa, fok, ld):
-        q = np.concatenate([XS, XM], axis=1).astype(complex)  # (np, nnode, 2)
-        nsn = XS.shape[1]
-        npt, nnode, _ = q.shape
-        nloc = 2 * nnode
-        h = 1e-30 * max(1.0, float(np.abs(np.real(q)).max()))
-        K = np.zeros((npt, nloc, nloc))
-        # one complex evaluation of all (point, local coordinate) perturbations at once, in chunks
-        cols = np.nonzero(~np.all(ld < 0, axis=0))[0]
-        rep = max(1, min(len(cols), self._chunk // max(npt, 1)))
-        for c0 in range(0, len(cols), rep):
-            cc = cols[c0:c0 + rep]
-            nc = len(cc)
-            Q = np.repeat(q[None], nc, axis=0)
-            Q[np.arange(nc), :, cc // 2, cc % 2] += 1j * h
-            Q = Q.reshape(nc * npt, nnode, 2)
-            r = self._local(Q[:, :nsn], Q[:, nsn:], _tile(pts, nc), np.tile(Sa, nc), np.tile(fok, nc))
-            K[:, :, cc] = np.moveaxis(np.imag(r).reshape(nc, npt, nloc), 0, 2) / h
-        if self.mu == 0:
-            K = 0.5 * (K + np.swapaxes(K, 1, 2))
-        rows = np.broadcast_to(ld[:, :, None], K.shape)
-        cols = np.broadcast_to(ld[:, None, :], K.shape)
-        ok = (rows >= 0) & (cols >= 0)
-        return rows[ok], cols[ok], K[ok]
-
-    def _fill(self, pts: PointSet, aux: dict) -> None:
-        pts.x = np.real(aux["x"])
-        pts.gap = np.real(aux["g"])
-        pts.p = np.real(aux["p"])
-        pts.wj = np.real(aux["wj"])
-        pts.normal = np.real(aux["n"])
-        pts.tangent = np.real(aux["t"])
-        pts.eta = np.real(aux["eta"])
-        pts.closed = np.asarray(aux["closed"], bool)
-        if "tau" in aux:
-            pts.tau = np.real(aux["tau"])
-            pts.slip = np.asarray(aux["slip"])
-            pts.dgamma = np.real(aux["dg"]) / self.eps_t
-            pts.S = np.real(aux["S"])
-            pts.stretch = np.real(aux["stretch"])
-        else:
-            pts.tau = np.zeros(len(pts.p))
-            pts.slip = pts.p > 0
-            pts.dgamma = np.zeros(len(pts.p))
-        self.last = pts
 
     # -- step bookkeeping --------------------------------------------------------------------
     def stored_energy(self, pts: PointSet | None = None) -> float:
@@ -617,56 +279,6 @@ class ContactPair:
                 # the stick regularisation: reversible tangential slip |tau| / eps_T
                 "max_elastic_slip": float(np.abs(pts.tau).max() / self.eps_t) if len(pts.tau) else 0.0}
 
-
-def _tile(pts: PointSet, k: int) -> PointSet:
-    """``k`` copies of the points, one after the other (batched complex-step perturbations)."""
-    vtx = pts.vertex if len(pts.vertex) == len(pts.eta) else np.zeros(len(pts.eta), np.int8)
-    return PointSet(np.tile(pts.facet, k), np.tile(pts.xi, k), np.tile(pts.w, k), np.tile(pts.master, k),
-                    np.tile(pts.eta, k), vertex=np.tile(vtx, k), lock_a=np.tile(_lock(pts.lock_a, pts), k),
-                    lock_s=np.tile(_lock(pts.lock_s, pts), k))
-
-
-def _subset(pts: PointSet, sel: np.ndarray) -> PointSet:
-    vtx = pts.vertex[sel] if len(pts.vertex) == len(pts.eta) else np.zeros(int(np.count_nonzero(sel)), np.int8)
-    return PointSet(pts.facet[sel], pts.xi[sel], pts.w[sel], pts.master[sel], pts.eta[sel], vertex=vtx,
-                    lock_a=_lock(pts.lock_a, pts)[sel], lock_s=_lock(pts.lock_s, pts)[sel])
-
-
-def _lock(lock: np.ndarray, pts: PointSet) -> np.ndarray:
-    """The frozen states of the points, all free (``-1``) when none were set."""
-    return lock if len(lock) == len(pts.eta) else np.full(len(pts.eta), -1, np.int8)
-
-
-def _switch(g: np.ndarray, lock: np.ndarray, band: np.ndarray | float) -> np.ndarray:
-    """Closed gaps: free points (``lock < 0``) ``g <= 0``; held closed (1) ``g <= band``; held open (0) ``g < -band``."""
-    lock = _lock_like(lock, g)
-    return np.where(lock < 0, g <= 0, np.where(lock == 1, g <= band, g < -band))
-
-
-def _lock_like(lock: np.ndarray, value: np.ndarray) -> np.ndarray:
-    return lock if len(lock) == len(value) else np.full(len(value), -1, np.int8)
-
-
-def _return_map(tau_trial: np.ndarray, p: np.ndarray, mu: float, lock: np.ndarray, band: float):
-    """:func:`~crackkit.contact.friction.return_map` with the stick/slip state held within ``band``.
-
-    Free points (``lock < 0``) follow the Coulomb criterion; a point held
-    sticking (0) slips only when ``|tau_trial| > (1 + band) mu p``, one held
-    slipping (1) sticks only when ``|tau_trial| < (1 - band) mu p``. Tension
-    (``p < 0``, a point held closed just beyond contact) gives no friction limit.
-    """
-    lock = _lock_like(lock, np.real(tau_trial))
-    if not np.any(lock >= 0):
-        return return_map(tau_trial, p, mu)
-    tr = np.real(tau_trial)
-    s = np.sign(tr)
-    limit = mu * np.where(np.real(p) > 0, p, 0.0 * p)
-    lim = np.real(limit)
-    slip = np.where(lock < 0, np.abs(tr) > lim,
-                    np.where(lock == 1, np.abs(tr) > (1 - band) * lim, np.abs(tr) > (1 + band) * lim))
-    tau = np.where(slip, s * limit, tau_trial)
-    dg = np.where(slip, s * tau_trial - limit, 0.0)
-    return tau, slip, dg
 
 
 def assemble_pairs(pairs, u: np.ndarray, ndofs: int, rigid_offsets: list, tangent: bool = True):
