@@ -301,3 +301,18 @@ def test_interrupted_compare_writes_the_table_of_what_finished(tmp_path, monkeyp
     assert [r["criterion"] for r in rows] == ["mts", "msed"]
     assert rows[0]["stop_reason"] == "steps" and rows[1]["stop_reason"] == "not finished: interrupted"
     assert (out / "compare_paths.png").exists()
+
+
+def test_interrupted_static_run_leaves_its_folder_and_summary(tmp_path, monkeypatch):
+    """A static (cantilever) solve stopped by Ctrl-C: the folder exists with summary.json saying why."""
+    import crackkit.analyses.static as static
+    from crackkit.api import run
+
+    def interrupted(*args, **kwargs):
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(static, "solve", interrupted)
+    out = tmp_path / "static"
+    with pytest.raises(KeyboardInterrupt):
+        run("cantilever", out=out, fields=False)
+    assert json.loads((out / "summary.json").read_text())["stop_reason"] == "interrupted"

@@ -149,6 +149,9 @@ def static_analysis(problem, *, out=None, progress=None, fields: bool = True, st
     t0 = time.perf_counter()
     require(problem, StaticProblem, "static")
     fields = boolean("fields", fields)
+    if steps is not None:
+        steps = integer("steps", steps, ge=1)
+    writer = RunWriter.open(out, fields=fields)      # the folder exists from the start: a stop leaves summary.json
     if progress:
         progress(0, 1, "solving")
     model, res, mesh, points = solve_static(problem, steps=steps)
@@ -176,7 +179,6 @@ def static_analysis(problem, *, out=None, progress=None, fields: bool = True, st
     info.update(problem.static_summary(res))
     if ignored:
         info["ignored_options"] = ignored
-    writer = RunWriter.open(out, fields=fields)
     files = []
     if writer.fields:
         write_field(writer, model, res, mesh)

@@ -25,19 +25,9 @@ __all__ = ["NewtonSolver"]
 class NewtonSolver(Newton):
     """Newton-Raphson with line search, load stepping, cut-back and growth.
 
-    Parameters
-    ----------
-    model : NonlinearModel
-        See :mod:`crackkit.nonlinear.protocol`.
-    fixed_dofs : array_like of int
-        Prescribed DOFs.
-    fixed_values : array_like of float
-        Their values at load parameter 1 (scaled by ``lam``).
-    f_ext : array_like, optional
-        Dead load at load parameter 1 (scaled by ``lam``).
-    options : NewtonOptions, optional
-    **kwargs
-        Instead of ``options``: its fields.
+    Takes the parameters of :class:`~crackkit.nonlinear.newton.Newton` (the model,
+    the prescribed DOFs and their values, the dead load, the options); :meth:`run`
+    steps the load parameter.
     """
 
     def run(self, u: Any, state: Any, lam_end: float, *, lam_start: float = 0.0,
