@@ -14,7 +14,6 @@ from .config import load_config, parse_set
 from .api import build_problem
 from ..errors import CrackkitError, CrackkitWarning, ReferenceRangeWarning
 from ..io.jsonio import dump_json
-from ..io.jsonio import jsonable as _jsonable  # noqa: F401  (the old name, for plug-ins)
 from ..plugin.manager import KINDS, components
 from ..fracture.tip import TipState
 from ..fracture.lefm import solve_problem

@@ -11,31 +11,15 @@ from typing import Any, Callable, Iterable, Iterator
 from ..errors import ParameterError
 
 
-def map_jobs(fn: Callable, jobs: Iterable, *, workers: int | None = None, scheduler: str = "process",
-             address: str | None = None) -> list:
-    """``[fn(job) for job in jobs]``, in parallel, order kept (:func:`iter_jobs`, collected).
-
-    Parameters
-    ----------
-    scheduler : {"process", "dask", "serial"}
-        ``process``: a local process pool (``spawn`` start method, so no gmsh or
-        BLAS state is inherited); ``dask``: ``distributed.Client(address)``
-        (a local cluster when ``address`` is None); ``serial``: in this process.
-    """
-    jobs = list(jobs)
-    results: list = [None] * len(jobs)
-    for i, result in iter_jobs(fn, jobs, workers=workers, scheduler=scheduler, address=address):
-        results[i] = result
-    return results
-
-
 def iter_jobs(fn: Callable, jobs: Iterable, *, workers: int | None = None, scheduler: str = "process",
               address: str | None = None) -> Iterator[tuple[int, Any]]:
     """Run ``fn`` on every job in parallel; yield ``(index, result)`` as each job finishes.
 
-    ``scheduler`` as in :func:`map_jobs`; ``workers`` caps the processes (default:
-    the number of cores). A Dask cluster is reached at ``address``, or started
-    locally (worker processes) when it is None.
+    ``scheduler``: ``"process"``, a local process pool (``spawn`` start method, so
+    no gmsh or BLAS state is inherited); ``"dask"``, a Dask cluster reached at
+    ``address`` or started locally (worker processes) when it is None;
+    ``"serial"``, in this process. ``workers`` caps the processes (default: the
+    number of cores).
 
     For long sweeps: the caller can write each result and report progress as
     it comes, so an interrupted sweep keeps what it has done. An exception in

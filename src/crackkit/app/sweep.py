@@ -37,7 +37,8 @@ from ..io.runfiles import check_out, stop_reason
 from ..validate import boolean
 from .parallel import iter_jobs
 from ..plugin.manager import components
-from ..io.writer import _jsonable, path_figsize, setup_path_axes
+from ..io.jsonio import jsonable
+from ..io.writer import path_figsize, setup_path_axes
 
 __all__ = ["SweepJob", "SweepResult", "grid", "sweep"]
 
@@ -273,7 +274,7 @@ def write_sweep(out: Path, result: SweepResult) -> None:
     payload = {"problem": result.problem, "wall_time": result.wall_time, "stop_reason": result.stop_reason,
                "jobs": [{"job": j.name, "values": j.values, "criterion": j.criterion, **(r or {"status": "not run"})}
                         for j, r in zip(result.jobs, result.records)]}
-    (out / "sweep.json").write_text(json.dumps(_jsonable(payload), indent=1))
+    (out / "sweep.json").write_text(json.dumps(jsonable(payload), indent=1))
     try:
         _plots(out, result)
     except Exception as exc:  # plots are a convenience: never lose the sweep for them

@@ -176,17 +176,9 @@ class CohesiveInterface:
                    **kwargs: Any) -> "CohesiveInterface":
         """Build from node coordinates, connectivities and a node-to-DOF map.
 
-        Parameters
-        ----------
-        x : array_like, shape (2, nnodes)
-            Node coordinates (reference configuration).
-        conn_plus, conn_minus : array_like of int, shape (nne, nseg)
-            Node indices of the '+' and '-' faces, paired, in the order
-            (vertex 0, vertex 1[, mid-node]).
-        node_dofs : array_like of int, shape (2, nnodes)
-            ``(ux dof, uy dof)`` of every node.
-        law, **kwargs
-            As for the constructor; ``ndofs`` defaults to ``node_dofs.max() + 1``.
+        ``x``, ``conn_plus``, ``conn_minus``, ``node_dofs`` as for
+        :func:`crackkit.cohesive.pairing.pair_nodes`; ``law`` and ``**kwargs`` as for
+        the constructor (``ndofs`` defaults to ``node_dofs.max() + 1``).
         """
         X, dplus, dminus, ndofs = pair_nodes(x, conn_plus, conn_minus, node_dofs)
         kwargs.setdefault("ndofs", ndofs)

@@ -15,7 +15,6 @@
 from __future__ import annotations
 
 import csv
-import json
 import os
 import tempfile
 from contextlib import contextmanager
@@ -24,7 +23,7 @@ from typing import Any, Iterator
 
 from .._version import __version__
 from ..errors import OutputFolderError
-from .jsonio import jsonable as _jsonable
+from .jsonio import dump_json
 
 __all__ = ["OUTPUT_FILES", "check_out", "clear_outputs", "stop_reason", "write_summary", "summary_on_stop"]
 
@@ -181,7 +180,7 @@ def write_summary(out: str | Path, summary: dict) -> dict:
     """
     folder = Path(out)
     summary = {**summary, "out": str(folder), "last_step": last_step(folder)}
-    (folder / "summary.json").write_text(json.dumps(_jsonable(summary), indent=2))
+    (folder / "summary.json").write_text(dump_json(summary))
     return summary
 
 

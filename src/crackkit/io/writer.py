@@ -11,10 +11,8 @@ from pathlib import Path
 
 import numpy as np
 
-from .jsonio import jsonable
 from .run_writer import RunWriter, write_path  # noqa: F401  (the writer's old home)
 
-_jsonable = jsonable
 
 
 def path_title(problem: str, what: str, criterion: str | None = None) -> str:

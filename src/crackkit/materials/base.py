@@ -52,7 +52,6 @@ from typing import Any, Protocol, runtime_checkable
 import numpy as np
 
 from ..errors import ParameterError, RegistrationError
-from ..validate import number, poisson
 from .linear_elastic import LinearElastic
 from .moduli import elastic_moduli
 

@@ -10,7 +10,6 @@ reported as a warning naming it; the others still load. Setting
 from __future__ import annotations
 
 import os
-import sys
 import warnings
 from dataclasses import dataclass
 from importlib import metadata
