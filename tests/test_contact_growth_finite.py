@@ -213,7 +213,7 @@ def wedge_runs():
 
 def test_finite_strain_contact_growth_has_the_linear_limit(wedge_runs):
     small, fin = wedge_runs[False], wedge_runs[True]
-    assert fin.stop_reason == "first insertion" and fin.tip_reading == "williams"
+    assert fin.stop_reason.startswith("first insertion; at row ") and fin.tip_reading == "williams"
     k0, k1 = small.kinks[0], fin.kinks[0]
     # measured: theta 2.925 (small) / 2.970 (finite) deg; K_I 6.230 / 6.189; K_II -0.1594 / -0.1608;
     # energy reading 8.0619 / 8.0619 deg; the ring at the default annulus, max |Grad u| = 2.8 %

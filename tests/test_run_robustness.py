@@ -220,7 +220,8 @@ def test_an_error_in_a_contact_growth_run(tmp_path):
         grow_contact(WedgeGrowth(), insertions=1, criterion="mts", out=tmp_path,
                      progress=_interrupt_after(1, RuntimeError("injected")))
     s = _summary(tmp_path)
-    assert s["stop_reason"] == "failed at row 2: RuntimeError: injected" and s["last_step"] == 1
+    assert s["stop_reason"] == ("failed at row 2 (last converged: step 1, step, t = 0.1, penetration = 0.01): "
+                                "RuntimeError: injected") and s["last_step"] == 1
     assert (tmp_path / "path.png").stat().st_size > 0
 
 

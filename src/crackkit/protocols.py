@@ -27,6 +27,7 @@ methods only; any other object must define the optional hooks too.
   ``contact_setup(cracks)``; hooks ``growing_body`` (None: the first body
   with cohesive interfaces), ``domain()`` (none: no stop at the boundary),
   ``contact_force(model)`` (nan), ``contact_displacement(t)`` (``t``),
+  ``contact_columns(model, x, t)`` (``{}``: the problem's own history columns),
   ``broken_length(body)`` (of its interfaces), ``contact_summary(result)``
   (``{}``).
 
@@ -161,6 +162,8 @@ class ContactGrowthProblem(NamedProblem, Protocol):
 
     def contact_displacement(self, t: float) -> float: ...
 
+    def contact_columns(self, model: ContactModel, x: np.ndarray, t: float) -> dict: ...
+
     def broken_length(self, body: Any) -> float: ...
 
     def contact_summary(self, result: Any) -> dict: ...
@@ -175,7 +178,7 @@ OPTIONAL_HOOKS: dict[type, frozenset[str]] = {
     StaticProblem: frozenset({"continuum_mesh", "static_summary"}),
     ContactProblem: frozenset({"contact_summary"}),
     ContactGrowthProblem: frozenset({"growing_body", "domain", "contact_force", "contact_displacement",
-                                     "broken_length", "contact_summary"}),
+                                     "contact_columns", "broken_length", "contact_summary"}),
 }
 
 

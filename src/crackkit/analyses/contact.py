@@ -39,7 +39,7 @@ from ..contact.solver import ContactModel, ContactResult, StepRecord, solve
 from ..io.run_writer import RunWriter
 
 __all__ = ["run_contact", "ContactRunResult", "ContactAnalysis", "ContactOptions", "contact_fields",
-           "nodal_contact_fields"]
+           "nodal_contact_fields", "body_field_data", "write_slave_points"]
 
 
 @dataclass(frozen=True)
@@ -93,8 +93,14 @@ class ContactRunResult(RunResult, ContactResult):
         return ContactResult.summary(self)
 
 
-def contact_fields(model: ContactModel, x: np.ndarray, step: int, writer: RunWriter, t: float) -> None:
-    """``fields/step_NNNN.vtu`` (all bodies, reference configuration) and ``fields/contact_NNNN.vtu``."""
+def body_field_data(model: ContactModel, x: np.ndarray) -> tuple[np.ndarray, list, dict, dict]:
+    """``(points, cells, point_data, cell_data)`` of all bodies in their reference configuration.
+
+    The vertices of every body, one after the other (body ``i``'s vertex ``k`` is point
+    ``offset_i + k``), one ``triangle`` block, point data ``displacement`` and the slave-surface
+    fields of :func:`nodal_contact_fields`, cell data ``body`` (the body's index); for
+    :meth:`~crackkit.io.run_writer.RunWriter.field_step`.
+    """
     pts_all, cells, body_id, data = [], [], [], {}
     nodal = nodal_contact_fields(model)
     off = 0
@@ -111,10 +117,16 @@ def contact_fields(model: ContactModel, x: np.ndarray, step: int, writer: RunWri
         for k, v in nodal[i].items():
             data.setdefault(k, []).append(v)
         off += len(p)
-    writer.field_step(step, np.vstack(pts_all), [("triangle", np.vstack(cells))],
-                      point_data={k: np.concatenate(v) for k, v in data.items()},
-                      cell_data={"body": [np.concatenate(body_id)]}, time=t)
-    # the slave integration points
+    return (np.vstack(pts_all), [("triangle", np.vstack(cells))], {k: np.concatenate(v) for k, v in data.items()},
+            {"body": [np.concatenate(body_id)]})
+
+
+def write_slave_points(writer: RunWriter, name: str, model: ContactModel) -> None:
+    """``out/name``: the slave integration points of every pair (vertex cells, current positions).
+
+    Point data ``pressure``, ``shear``, ``gap``, ``slip_state`` (0 open, 1 stick, 2 slip) of the last
+    evaluation; nothing when no pair has points.
+    """
     xs, ps, ts, gs, ss = [], [], [], [], []
     for pr in model.pairs:
         q = pr.last
@@ -127,9 +139,16 @@ def contact_fields(model: ContactModel, x: np.ndarray, step: int, writer: RunWri
         ss.append(np.where(q.p > 0, np.where(q.slip, 2, 1), 0))
     if xs:
         X = np.vstack(xs)
-        writer.field_file(f"fields/contact_{step:04d}.vtu", X, [("vertex", np.arange(len(X))[:, None])],
+        writer.field_file(name, X, [("vertex", np.arange(len(X))[:, None])],
                           point_data={"pressure": np.concatenate(ps), "shear": np.concatenate(ts),
                                       "gap": np.concatenate(gs), "slip_state": np.concatenate(ss)})
+
+
+def contact_fields(model: ContactModel, x: np.ndarray, step: int, writer: RunWriter, t: float) -> None:
+    """``fields/step_NNNN.vtu`` (all bodies, reference configuration) and ``fields/contact_NNNN.vtu``."""
+    points, cells, pd, cd = body_field_data(model, x)
+    writer.field_step(step, points, cells, point_data=pd, cell_data=cd, time=t)
+    write_slave_points(writer, f"fields/contact_{step:04d}.vtu", model)
 
 
 def run_contact(problem: Any, *, out: Any = None, progress: Any = None, steps: int | None = None,

@@ -80,10 +80,14 @@ Energy bookkeeping at every converged step (the lines of
 The measured energy error, ``remesh_energy`` and dissipation slope are in
 ``docs/contact.md``, section "Contact-growth: measured".
 
-Files in ``out``: ``history.csv`` (one row per converged step, ``event =
-step``, and per insertion, ``event = insertion``), ``summary.json``,
-``path.csv``, ``path.png`` and, when the problem defines a force measure,
-``force_penetration.png``.
+Files in ``out`` (:mod:`crackkit.analyses.contact_growth_output`): ``history.csv`` (one row per
+converged step, ``event = step``, and per insertion, ``event = insertion``; with ``K_I``, ``K_II``,
+``T`` of the last insertion's fit and the problem's ``contact_columns``), ``summary.json``,
+``path.csv``, ``path.png``, ``energy.png``, when the problem defines a force measure
+``force_penetration.png``, with a ``deflection`` column ``deflection_penetration.png``, and
+(``fields=True``) the VTU series of every body, ``fields/step_NNNN.vtu`` listed in
+``fields.vtu.series`` (``NNNN`` the history row), with the slave contact points
+``fields/contact_NNNN.vtu``; a run that stops part-way writes its last converged state too.
 """
 from __future__ import annotations
 
@@ -98,12 +102,12 @@ from ..protocols import ContactGrowthProblem, require
 from .base import Analysis, Stop, recording
 from ..errors import GeometryError, ParameterError, ProblemError
 from ..io.run_writer import RunWriter
-from ..io.writer import path_title, plot_path, save_xy_plot
 from ..validate import number
 from ..contact.solver import ContactModel, newton
 from ..fracture.criteria import kink, make_criteria
 from ..fracture.increment import crack_increment
 from .contact_growth_options import ContactGrowthOptions, ContactGrowthResult
+from .contact_growth_output import FieldRecorder, finish_contact_growth, stop_location, tip_columns
 from .contact_growth_stepper import _Stepper, _energies
 from .contact_growth_tip import (FitFailed, body_criticality, body_fields, body_tip_state, contact_distance,
                                  loaded_length, read_tip)
@@ -120,8 +124,8 @@ def grow_contact(problem: Any, *, out: str | Path | None = None, progress: Calla
                  backend: str = "auto", event_tol: float = 0.05, event_fraction: float | None = 0.25,
                  backoff: bool = True, max_insertions_per_load: int = 20, plots: bool = True,
                  sif_method: str = "fit", radii: tuple[float, float] | None = None,
-                 tip_reading: str | None = None, strain_limit: float = 0.05,
-                 **ignored: Any) -> ContactGrowthResult:
+                 tip_reading: str | None = None, strain_limit: float = 0.05, fields: bool = True,
+                 fields_every: int = 1, **ignored: Any) -> ContactGrowthResult:
     """Push a contact problem through its schedule, growing its cohesive cracks by insertion.
 
     Parameters
@@ -132,7 +136,7 @@ def grow_contact(problem: Any, *, out: str | Path | None = None, progress: Calla
         defaulted by :class:`~crackkit.problems.base.Problem`); parameters
         ``da``, ``insertions``, ``r_c`` and ``h_cohesive`` (the cohesive element size) are used as defaults.
     out : str or Path, optional
-        Folder for history.csv, summary.json, path.csv, path.png, force_penetration.png.
+        Folder for the run's files (see the module).
     progress : callable, optional
         ``progress(step, total, message)``.
     criterion : str
@@ -181,6 +185,11 @@ def grow_contact(problem: Any, *, out: str | Path | None = None, progress: Calla
     strain_limit : float
         Finite strain: the fit's ring is moved out until ``|Grad u| <= strain_limit`` on it
         (:func:`~crackkit.analyses.contact_growth_tip.small_strain_ring`; not with fixed ``radii``).
+    fields : bool
+        Write the VTU series of every body (:class:`~crackkit.analyses.contact_growth_output.FieldRecorder`).
+    fields_every : int
+        With ``fields``: every ``fields_every``-th converged step (the start, the insertions and the
+        last converged state always).
 
     Returns
     -------
@@ -192,7 +201,8 @@ def grow_contact(problem: Any, *, out: str | Path | None = None, progress: Calla
         "insertions": insertions, "r_c": r_c, "steps": steps, "max_iter": max_iter, "rtol": rtol,
         "backend": backend, "event_tol": event_tol, "event_fraction": event_fraction, "backoff": backoff,
         "max_insertions_per_load": max_insertions_per_load, "plots": plots, "sif_method": sif_method,
-        "radii": radii, "tip_reading": tip_reading, "strain_limit": strain_limit, **ignored})
+        "radii": radii, "tip_reading": tip_reading, "strain_limit": strain_limit, "fields": fields,
+        "fields_every": fields_every, **ignored})
     criterion, criterion_parameters, steps = opts.criterion, opts.criterion_parameters, opts.steps
     max_iter, rtol, backend, event_tol = opts.max_iter, opts.rtol, opts.backend, opts.event_tol
     event_fraction, backoff, max_insertions_per_load = opts.event_fraction, opts.backoff, opts.max_insertions_per_load
@@ -245,7 +255,8 @@ def grow_contact(problem: Any, *, out: str | Path | None = None, progress: Calla
     if body.large_deformation:
         result.notes.append(f"finite strain in the growing body: tip read by {reading!r} (r_c = {r_c:g}; "
                             f"Williams ring at |Grad u| <= {opts.strain_limit:g})")
-    writer = RunWriter.open(out, plots=plots)
+    writer = RunWriter.open(out, plots=plots, fields=opts.fields)
+    recorder = FieldRecorder(writer, opts.fields_every)
     t_start = time.perf_counter()
 
     # the start: equilibrium at t = 0 (initial penetrations), fresh histories
@@ -280,6 +291,7 @@ def grow_contact(problem: Any, *, out: str | Path | None = None, progress: Calla
         r = {"step": counters["row"], "event": event, "t": t,
              "force": float(problem.contact_force(m)),
              "displacement": float(problem.contact_displacement(t)),
+             **problem.contact_columns(m, x, t),
              "W_ext": W, "U_S": e["U_S"], "U_coh": e["U_coh"], "U_G": e["U_G"], "U_f": e["U_f"],
              "remesh_energy": book["remesh"], "U_jump": book["U_jump"],
              "energy_error": (W + book["remesh"] - total) / scale if W != 0 or total != 0 else 0.0,
@@ -288,6 +300,7 @@ def grow_contact(problem: Any, *, out: str | Path | None = None, progress: Calla
              "leading_criticality": critical(m), "tip_x": float(tip[0]), "tip_y": float(tip[1]),
              "theta_deg": math.degrees(last_theta.get(criterion, math.nan)),
              **{f"theta_{n}_deg": math.degrees(last_theta.get(n, math.nan)) for n in names},
+             **tip_columns(result.kinks),
              "iterations": its, "cutbacks": counters["cutbacks"], "insertions": counters["insertions"],
              "dofs": m.mb.ndofs}
         for pname, f in stepper.forces.items():
@@ -296,6 +309,7 @@ def grow_contact(problem: Any, *, out: str | Path | None = None, progress: Calla
         r.update(stepper.diag)
         result.history.append(r)
         writer.row(r)
+        recorder.state(counters["row"], event, m, x)
         counters["row"] += 1
         return r
 
@@ -382,9 +396,9 @@ def grow_contact(problem: Any, *, out: str | Path | None = None, progress: Calla
                                                             counters["cutbacks"])
         result.wall_time = time.perf_counter() - t_start
         result.paths = [c.path for c in cracks]
-        _finish(writer, result, stepper.model)
+        finish_contact_growth(writer, result, stepper.model, stepper.state["x"], stepper.state["t"], recorder)
 
-    with recording(result, lambda: f"row {counters['row']}", on_error):
+    with recording(result, lambda: stop_location(result, counters["row"]), on_error):
         while t < t_end - 1e-12 * t_end:
             t_new = min(t_end, t + dt)
             if t_end - t_new < 1e-9 * dt0:
@@ -449,40 +463,8 @@ def grow_contact(problem: Any, *, out: str | Path | None = None, progress: Calla
     except Exception as exc:  # the problem's figures are extras: keep the run
         result.notes.append(f"contact_summary failed: {exc}")
     result.out = None if writer.out is None else str(writer.out)
-    _finish(writer, result, stepper.model)
+    finish_contact_growth(writer, result, stepper.model, stepper.state["x"], stepper.state["t"], recorder)
     return result
-
-
-def _finish(writer: RunWriter, result: ContactGrowthResult, model: ContactModel | None) -> None:
-    """path.csv, summary.json, path.png and force_penetration.png of a contact-growth run (on every stop)."""
-    if result.paths:
-        writer.path(result.paths)
-    if result.history:
-        writer.plot("contact-growth", lambda folder: plot_contact_growth(folder, result, model))
-    writer.finish(result.summary())
-
-
-def plot_contact_growth(out: Path, result: ContactGrowthResult, model: ContactModel | None) -> None:
-    """``path.png`` over the growing body's mesh; ``force_penetration.png`` when the problem has a force measure."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    mesh = None
-    if model is not None:
-        body = next((b for b in model.mb.bodies if b.interfaces), None)
-        mesh = None if body is None else body.skmesh
-    plot_path(out / "path.png", mesh, result.paths, path_title(result.problem, "path", result.criterion))
-    F = result.column("force")
-    if np.isfinite(F).any():
-        d = result.column("displacement")
-        ins = np.array([r["event"] == "insertion" for r in result.history])
-        fig, ax = plt.subplots(figsize=(6, 4.5))
-        ax.plot(d, F, "-", lw=1.2, label="force")
-        ax.plot(d[ins], F[ins], "rx", ms=4, label="insertion")
-        save_xy_plot(fig, ax, out / "force_penetration.png", "penetration", "force",
-                     f"{result.problem}: force vs penetration")
 
 
 def contact_growth_analysis(problem: Any, *, out: Any = None, progress: Callable | None = None, **options: Any):

@@ -93,6 +93,9 @@ class ContactGrowthOptions(GrowthCriteriaOptions):
     tip_reading: str | None = option(None, kind="str", choices=TIP_READINGS, optional=True,
                                      doc="how the criteria read the tip: energy (fields at r_c) or williams (K)")
     strain_limit: float = option(0.05, gt=0.0, doc="finite strain: largest |Grad u| in the Williams fit's ring")
+    fields: bool = option(True, doc="write the VTU series of every body (fields/step_NNNN.vtu, fields.vtu.series)")
+    fields_every: int = option(1, ge=1, doc="VTU of every n-th converged step (the start, the insertions and the "
+                               "last state always)")
 
     def check(self) -> None:
         """``radii`` is a pair with ``r_out > 0``; ``tip_reading="williams"`` needs ``sif_method="fit"``."""

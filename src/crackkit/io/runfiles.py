@@ -31,7 +31,7 @@ __all__ = ["OUTPUT_FILES", "check_out", "clear_outputs", "stop_reason", "write_s
 OUTPUT_FILES = (
     "history.csv", "path.csv", "summary.json", "fields.vtu.series", "field.vtu",
     "path.png", "sif_angles.png", "force_displacement.png", "energy.png", "force_penetration.png",
-    "compare.csv", "compare.json", "compare_paths.png",
+    "deflection_penetration.png", "compare.csv", "compare.json", "compare_paths.png",
     "sweep.csv", "sweep.json", "sweep_paths.png", "sweep_force_displacement.png", "sweep_plot_error.txt",
     "bench.csv", "bench.json", "report.md", "report.html", "bench_kink.png", "bench_inclined.png",
 )

@@ -325,6 +325,26 @@ class Problem:
         """``contact-growth``: the displacement of the record at pseudo-time ``t`` (default ``t``)."""
         return t
 
+    def contact_columns(self, model: Any, x: Any, t: float) -> dict:
+        """``contact-growth``: the problem's own columns of every history row at the state ``x``, ``t`` (default none).
+
+        Parameters
+        ----------
+        model : ContactModel
+            The contact model of the row (its contact points evaluated at ``x``).
+        x : ndarray
+            The converged state (all bodies' dofs, ``model.mb.offsets``).
+        t : float
+            The pseudo-time.
+
+        Returns
+        -------
+        dict
+            ``{column: float}``, the same keys at every row; they must not clash with the
+            analysis's own columns.
+        """
+        return {}
+
     def broken_length(self, body: Any) -> float:
         """``contact-growth``: the fully broken length of ``body``'s cohesive interfaces."""
         return float(sum(ci.broken_length() for ci in body.interfaces))

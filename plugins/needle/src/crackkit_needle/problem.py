@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
 from crackkit.errors import ParameterError
 from crackkit.problems.base import Param, Problem
 
@@ -213,3 +214,42 @@ class Needle(Problem):
 
     def contact_displacement(self, t: float) -> float:
         return self.depth * min(max(float(t), 0.0), 1.0)
+
+    def apex_node(self, body) -> int:
+        """The needle's apex: the vertex of the needle body's mesh nearest to the lowest point of its tip.
+
+        The lowest point of the placed needle in the reference configuration
+        (:meth:`NeedleGeometry.tip_point` of :meth:`NeedleSetup.placed_needle`); picked once per
+        mesh (the last mesh and its vertex are kept).
+        """
+        mesh = body.skmesh
+        cached = self.__dict__.get("_apex")
+        if cached is not None and cached[0] is mesh:
+            return cached[1]
+        tip = self._setup.placed_needle().tip_point()
+        node = int(np.argmin(np.hypot(mesh.p[0] - tip[0], mesh.p[1] - tip[1])))
+        self.__dict__["_apex"] = (mesh, node)
+        return node
+
+    def contact_columns(self, model, x, t: float) -> dict:
+        """The needle's columns of every history row of a contact-growth run.
+
+        ``needle_tip_x``, ``needle_tip_y``: the current position of the needle's apex
+        (:meth:`apex_node`, its reference position plus its displacement in ``x``);
+        ``deflection``: Delta, the apex's lateral displacement from the insertion axis (its current
+        x minus its x in the reference configuration, where the run starts);
+        ``wall_force_left``, ``wall_force_right``: the lateral force of each guide wall on the needle
+        (``fx`` of the pairs ``wall-left``, ``wall-right``, from their last evaluated contact
+        points; > 0 towards +x).
+        """
+        i = model.mb.index("needle")
+        body = model.mb.bodies[i]
+        node = self.apex_node(body)
+        s = int(body.model.basis.nodal_dofs[0, node])
+        xb = np.asarray(x[model.mb.offsets[i]:model.mb.offsets[i + 1]], float)
+        X, Y = (float(v) for v in body.skmesh.p[:, node])
+        ux, uy = float(xb[2 * s]), float(xb[2 * s + 1])
+        walls = {pr.name: pr.forces()["fx"] for pr in model.pairs if pr.name in ("wall-left", "wall-right")}
+        return {"needle_tip_x": X + ux, "needle_tip_y": Y + uy, "deflection": ux,
+                "wall_force_left": float(walls.get("wall-left", math.nan)),
+                "wall_force_right": float(walls.get("wall-right", math.nan))}
