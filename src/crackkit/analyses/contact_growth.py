@@ -74,8 +74,9 @@ The loop
    ``U_jump`` (as in the cohesive analysis). While the new leading point is
    critical, more segments are inserted at that ``t``.
 
-Energy bookkeeping at every converged step (the lines of
-:func:`~crackkit.contact.solver.solve`, copied, see :class:`_Stepper`):
+Energy bookkeeping at every converged step by the energy book of
+:func:`~crackkit.contact.solver.solve`, :class:`crackkit.contact.energy.WorkBook`
+(the stepper, :class:`~crackkit.analyses.contact_growth_stepper._Stepper`, runs on it):
 ``energy_error = (W_ext + remesh_energy - U_S - U_coh - U_G - U_f - U_jump) / W_ext``.
 The measured energy error, ``remesh_energy`` and dissipation slope are in
 ``docs/contact.md``, section "Contact-growth: measured".
@@ -108,7 +109,7 @@ from ..fracture.criteria import kink, make_criteria
 from ..fracture.increment import crack_increment
 from .contact_growth_options import ContactGrowthOptions, ContactGrowthResult
 from .contact_growth_output import FieldRecorder, finish_contact_growth, stop_location, tip_columns
-from .contact_growth_stepper import _Stepper, _energies
+from .contact_growth_stepper import _Stepper
 from .contact_growth_tip import (FitFailed, body_criticality, body_fields, body_tip_state, contact_distance,
                                  loaded_length, read_tip)
 from .contact_growth_transfer import _same_mesh, _same_surface, transfer_state  # noqa: F401 (re-exported)
@@ -365,7 +366,6 @@ def grow_contact(problem: Any, *, out: str | Path | None = None, progress: Calla
             raise Stop(f"equilibrium could not be restored after an insertion at t = {t:.6g}: {why}")
         old_state = stepper.state
         stepper.restart(new, x_a, t_eq)  # evaluates the contact points of x_a
-        stepper.r_new = stepper.state["r_int"]
         e = stepper.commit(x_a, t_eq)
         after = e["U_S"] + e["U_coh"] + e["U_G"] + e["U_f"]
         if t_eq != t:
@@ -386,8 +386,7 @@ def grow_contact(problem: Any, *, out: str | Path | None = None, progress: Calla
         row("insertion", new, x_a, t_eq, e, its)
         return new, x_a, t_eq, its
 
-    e0 = _energies(model, x)
-    e0.update(U_S=e0["U_el"] - stepper.U0)
+    e0 = stepper.energies(x)
     row("start", model, x, 0.0, e0)
     t, dt, easy = 0.0, dt0, 0
 

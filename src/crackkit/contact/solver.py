@@ -26,9 +26,10 @@ rigid surfaces (trapezoidal in time) and ``U_S`` the strain energy of the
 bodies plus the penalty energy stored in the contact layer.
 
 The model (:class:`PairSpec`, :class:`ContactSetup`, :class:`ContactModel`) is
-in :mod:`~crackkit.contact.model`, the step records and the energy bookkeeping
-(:class:`StepRecord`, :class:`ContactResult`) in :mod:`~crackkit.contact.energy`;
-they are importable from here as before.
+in :mod:`~crackkit.contact.model`, the step records (:class:`StepRecord`,
+:class:`ContactResult`) and the energy book (:class:`~crackkit.contact.energy.WorkBook`,
+shared with the contact-growth analysis) in :mod:`~crackkit.contact.energy`;
+the records and the model are importable from here as before.
 """
 from __future__ import annotations
 
@@ -41,7 +42,7 @@ import scipy.sparse as sp
 from ..errors import ParameterError, SolverError
 from ..nonlinear import KeptFactorization, Reducer
 from .diagnostics import diagnose
-from .energy import ContactResult, StepRecord, _dead_work, _reactions
+from .energy import ContactResult, StepRecord, WorkBook, _reactions
 from .model import ContactModel, ContactSetup, PairSpec, _modulus  # noqa: F401 (re-exported)
 from .segment import ContactPair, assemble_pairs  # noqa: F401 (re-exported)
 
@@ -317,7 +318,7 @@ def solve(model: ContactModel, *, t_end: float = 1.0, steps: int = 10, max_iter:
         trapezoidal work over one increment from zero is off by
         ``1 / (2 (c - ln P))`` of it, whatever the increment. On the geometric
         nodes, and with the work of the dead loads integrated by the three-point
-        rule of :func:`_dead_work`, the first step is within a few 0.1 %.
+        rule of :func:`~crackkit.contact.energy._dead_work`, the first step is within a few 0.1 %.
         Friction is committed at every node (they are states of the path).
         Default ``0`` (off): conforming contact (a flat block on a plane) is
         linear from touch and needs none; :class:`ContactSetup` says it.
@@ -346,13 +347,10 @@ def solve(model: ContactModel, *, t_end: float = 1.0, steps: int = 10, max_iter:
         if ok0:
             x = x_eq
     res = ContactResult(model, x)
-    # state at t = 0 for the work integrals
-    fixed, _ = mb.fixed(0.0)
-    r0, _, _ = model.residual(x, 0.0, tangent=False)
+    # the state at t = 0 for the work integrals; U0: all stored and dissipated energy at t = 0
+    book = WorkBook(model, x, 0.0)
     prev_forces = {pr.name: pr.forces() for pr in model.pairs}  # contact state at t = 0
-    U0 = mb.energy(x) + model.stored_energy() + mb.cohesive_energy(x) + mb.cohesive_dissipation()
-    state = {"t": 0.0, "x": x, "r_int": r0, "f": mb.f_ext(0.0), "fixed": fixed, "W": 0.0,
-             "rig": model.rigid_forces(), "off": model.rigid_offsets(0.0)}
+    lam, lam_prev = None, None  # multipliers of the last two converged states (augmented Lagrangian)
     t, dt, easy, n = 0.0, dt0, 0, 0
     # internal nodes of the seating step (see ``seat_substeps``)
     inner = [min(dt0, t_end) * 0.5**k for k in range(seat_substeps, 0, -1)] \
@@ -366,13 +364,13 @@ def solve(model: ContactModel, *, t_end: float = 1.0, steps: int = 10, max_iter:
         snap = model.snapshot()
         t0 = time.perf_counter()
         guess = None
-        if predictor and "x_prev" in state and state["t"] > state["t_prev"]:
+        if predictor and book.x_prev is not None and book.t > book.t_prev:
             # secant predictor: extrapolate the last increment (steady sliding converges at once)
-            factor = (t_new - state["t"]) / (state["t"] - state["t_prev"])
-            guess = state["x"] + factor * (state["x"] - state["x_prev"])
-            if state.get("lam_prev") is not None:  # augmented Lagrangian: the multipliers follow the same secant
-                model.predict_multipliers(state["lam_prev"], state["lam"], factor)
-        ok, x_new, its, hist, why = increment(model, state["x"], t_new, snap, guess=guess, max_iter=max_iter,
+            factor = (t_new - book.t) / (book.t - book.t_prev)
+            guess = book.x + factor * (book.x - book.x_prev)
+            if lam_prev is not None:  # augmented Lagrangian: the multipliers follow the same secant
+                model.predict_multipliers(lam_prev, lam, factor)
+        ok, x_new, its, hist, why = increment(model, book.x, t_new, snap, guess=guess, max_iter=max_iter,
                                               rtol=rtol, backend=backend, freeze_after=freeze_after)
         if not ok and hidden:
             # an internal node that does not converge: drop the rest, step on as usual
@@ -409,37 +407,12 @@ def solve(model: ContactModel, *, t_end: float = 1.0, steps: int = 10, max_iter:
                 dt = max(0.5 * (t_new - t), event_min * dt0)
                 easy = 0
                 continue
-        fixed, _ = mb.fixed(t_new)
-        f_new = mb.f_ext(t_new)
-        dxv = x_new - state["x"]
-        both = np.intersect1d(fixed, state["fixed"])
-        W = state["W"] + 0.5 * float((r_int[both] + state["r_int"][both]) @ dxv[both])
-        if seating and "x_prev" in state:
-            W += _dead_work(mb, (state["t_prev"], state["t"], t_new), (state["x_prev"], state["x"], x_new))
-        else:
-            W += 0.5 * float((f_new + state["f"]) @ dxv)
-        rig = model.rigid_forces()
-        off = model.rigid_offsets(t_new)
-        for a, b_, o1, o0 in zip(rig, state["rig"], off, state["off"]):
-            W += 0.5 * float((a + b_) @ (o1 - o0))
-        U_el = mb.energy(x_new) + model.stored_energy()
-        U_f = 0.0
-        for pr in model.pairs:
-            off_k = off[-1 - pr.master.owner] if pr.master.owner < 0 else None
-            pr.commit(mb.displacement(x_new), off_k)
-            U_f += pr.dissipation
-        for _, ci in mb.interfaces:  # trial history of x_new (the residual above): converged
-            ci.commit()
-        U_coh = mb.cohesive_energy(x_new)
-        U_G = mb.cohesive_dissipation()
-        U_S = U_el - U0  # U0: all stored and dissipated energy at t = 0 (cohesive included)
-        err = abs(W - U_S - U_coh - U_G - U_f) / max(abs(W), abs(U_S) + abs(U_coh) + abs(U_G) + abs(U_f), 1e-300)
+        # work of the step, friction and cohesive commits (the trial history of x_new), energies
+        e = book.step(x_new, t_new, r_int, three_point=seating)
+        lam_prev, lam = lam, model.multipliers()
         if hidden:  # a quadrature node of the seating step: carry the state on, record nothing
             inner.pop(0)
             prev_forces = pair_forces
-            state = {"t": t_new, "x": x_new, "r_int": r_int, "f": f_new, "fixed": fixed, "W": W, "rig": rig,
-                     "off": off, "x_prev": state["x"], "t_prev": state["t"], "lam": model.multipliers(),
-                     "lam_prev": state.get("lam")}
             res.x = x_new
             t = t_new
             if not inner:
@@ -447,13 +420,11 @@ def solve(model: ContactModel, *, t_end: float = 1.0, steps: int = 10, max_iter:
             continue
         seating = False
         n += 1
-        rec = StepRecord(n, t_new, its, res.cutbacks, W, U_S, U_f, err, pair_forces,
-                         _reactions(model, r_int, fixed), time.perf_counter() - t0, hist, U_coh, U_G,
+        rec = StepRecord(n, t_new, its, res.cutbacks, e["W_ext"], e["U_S"], e["U_f"], e["energy_error"], pair_forces,
+                         _reactions(model, r_int, book.fixed), time.perf_counter() - t0, hist, e["U_coh"], e["U_G"],
                          bool(mb.interfaces), diag)
         res.steps.append(rec)
         prev_forces = pair_forces
-        state = {"t": t_new, "x": x_new, "r_int": r_int, "f": f_new, "fixed": fixed, "W": W, "rig": rig, "off": off,
-                 "x_prev": state["x"], "t_prev": state["t"], "lam": model.multipliers(), "lam_prev": state.get("lam")}
         res.x = x_new
         if on_step is not None:
             on_step(res, rec)
