@@ -8,7 +8,8 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from crackkit.contact.bodies import Body, MultiBody, RigidSurface, curved_mesh
-from crackkit.contact.search import candidate_pairs, closest_master, project, segment_breaks, shape
+from crackkit.contact.search import (PREFER_ETA_TOL, candidate_pairs, closest_master, project,
+                                    segment_breaks, shape)
 from crackkit.materials import LinearElastic
 
 
@@ -59,6 +60,26 @@ def test_closest_master_rejects_facets_that_do_not_face_the_point():
     ns = np.array([[0.0, 1.0]])  # slave below, facing up
     hit = closest_master(ps, ns, np.array([0]), xm, np.array([0, 0]), np.array([0, 1]), reach=1.0)
     assert hit.master[0] == 0 and hit.gap[0] == pytest.approx(0.01)
+
+
+def test_a_point_keeps_its_facet_within_the_hysteresis_band_at_a_kink():
+    # master above y = 0 with a kink at x = 1: facet 0 along y = 0, facet 1 rising to (2, 0.1)
+    xm = np.array([[[0.0, 0.0], [1.0, 0.0]], [[1.0, 0.0], [2.0, 0.1]]])
+    ns = np.array([[0.0, 1.0]])
+    pair_s, pair_m = np.array([0, 0]), np.array([0, 1])
+
+    def hit(x, prefer):
+        return closest_master(np.array([[x, -0.01]]), ns, np.array([0]), xm, pair_s, pair_m, reach=1.0,
+                              prefer=None if prefer is None else np.array([prefer]))
+
+    # just past the vertex (facet 0's parameter 2 x - 1 = 1.02: overshoot 0.02, inside the band of 0.05)
+    assert PREFER_ETA_TOL == 0.05
+    assert hit(1.01, None).master[0] == 1  # no history: the facet the point projects onto
+    kept = hit(1.01, 0)
+    assert kept.master[0] == 0 and kept.gap[0] == pytest.approx(0.01)  # the distance to the line y = 0
+    assert hit(1.01, 1).master[0] == 1
+    # beyond the band (overshoot 0.1): the preferred facet is let go
+    assert hit(1.05, 0).master[0] == 1
 
 
 def _square():

@@ -21,7 +21,14 @@ from .shape import shape
 from .smoothing import topology
 
 __all__ = ["shape", "facet_boxes", "master_boxes", "candidate_pairs", "project", "segment_breaks", "SearchHit",
-           "closest_master", "nearest_master", "inside_test"]
+           "closest_master", "nearest_master", "inside_test", "PREFER_ETA_TOL"]
+
+#: Hysteresis band of the master facet choice: a slave point keeps the facet of the last
+#: evaluation while its projection overshoots that facet's parameter range ``[-1, 1]`` by at most
+#: this (the facet is extended by 2.5 % of its length at each end). A point next to a vertex of a
+#: kinked master otherwise alternates between the two facets from one Newton iteration to the next
+#: (the normal jumps at the vertex) and the iteration orbits the kink.
+PREFER_ETA_TOL = 0.05
 
 
 def facet_boxes(x: np.ndarray, margin: float) -> np.ndarray:
@@ -341,7 +348,7 @@ def inside_test(ps: np.ndarray, xm: np.ndarray, nn: int, facet: np.ndarray, eta:
 def closest_master(ps: np.ndarray, ns: np.ndarray, owner: np.ndarray, xm: np.ndarray,
                    pair_s: np.ndarray, pair_m: np.ndarray, reach: float,
                    eta_tol: float = 1e-3, cos_max: float = -0.5,
-                   prefer: np.ndarray | None = None, *, basis: Callable | None = None,
+                   prefer: np.ndarray | None = None, *, prefer_tol: float | None = None, basis: Callable | None = None,
                    nn: int | None = None, topo=None, inside: bool = True) -> SearchHit:
     """For each slave point, the best master facet among the candidates of its slave facet.
 
@@ -367,6 +374,10 @@ def closest_master(ps: np.ndarray, ns: np.ndarray, owner: np.ndarray, xm: np.nda
         acceptable: hysteresis at the vertices of a kinked master, where the
         closest facet would otherwise alternate between Newton iterations
         (the normal jumps there) and the iteration orbit the kink.
+    prefer_tol : float, optional
+        Accepted overshoot of the master parameter of the preferred facet (the
+        hysteresis band: the preferred facet is extended by ``prefer_tol / 2``
+        of its length at each end); default :data:`PREFER_ETA_TOL`.
     basis : callable, optional
         Shape functions of the control arrays of a smoothed master.
     nn : int, optional
@@ -404,7 +415,9 @@ def closest_master(ps: np.ndarray, ns: np.ndarray, owner: np.ndarray, xm: np.nda
         g = np.einsum("nj,nj->n", rel, n)
         dist = np.linalg.norm(rel, axis=1)
         over = np.maximum(np.abs(eta) - 1.0, 0.0)
-        ok = (over <= eta_tol) & (dist <= reach) & (np.einsum("nj,nj->n", ns[pt], n) <= cos_max)
+        band = PREFER_ETA_TOL if prefer_tol is None else prefer_tol
+        tol = eta_tol if prefer is None else np.where(m == prefer[pt], max(band, eta_tol), eta_tol)
+        ok = (over <= tol) & (dist <= reach) & (np.einsum("nj,nj->n", ns[pt], n) <= cos_max)
         if np.any(ok):
             pt_o, m_o, eta_o, g_o, dist_o = pt[ok], m[ok], eta[ok], g[ok], dist[ok]
             other = np.ones(len(pt_o), bool) if prefer is None else (m_o != prefer[pt_o])
