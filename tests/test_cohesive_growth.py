@@ -12,7 +12,7 @@ from crackkit.analyses.cohesive_growth import run_cohesive
 from crackkit.cohesive.insertion import criticality, leading_point
 from crackkit.fracture.criteria import make_criteria
 from crackkit.cohesive.model import CohesiveCrack, CohesiveModel
-from crackkit.cohesive.transfer import interpolate_displacement, transfer_history
+from crackkit.cohesive.transfer import interpolate_displacement, interpolate_scalar, transfer_history
 from crackkit.fracture.criteria.merr import MaximumEnergyReleaseRate
 from crackkit.fracture.criteria.msed import MinimumStrainEnergyDensity
 from crackkit.fracture.criteria.mts import MaximumTangentialStress
@@ -209,6 +209,39 @@ def test_displacement_transfer_is_side_aware_and_exact_for_quadratics():
     ahead = (xs > x_tip + 0.06) & (faces[0] != faces[1])
     j2 = u_new[bn.nodal_dofs[1, faces[0, ahead]]] - u_new[bn.nodal_dofs[1, faces[1, ahead]]]
     np.testing.assert_allclose(j2, 0.0, atol=1e-11)
+
+
+def test_pressure_transfer_is_side_aware_and_exact_for_linear_fields():
+    """The pressure of a mixed body (P1) moves like the displacement: exact for a field linear on each side."""
+    old = _cracked(0.1)
+    new = _cracked(0.3)
+    bo = skfem.Basis(old.mesh, skfem.ElementTriP1())
+    bn = skfem.Basis(new.mesh, skfem.ElementTriP1())
+    x_tip = 0.1
+
+    def field(basis):
+        p = np.zeros(basis.N)
+        X = basis.doflocs
+        upper = basis.mesh.p[1, basis.mesh.t].mean(axis=0) > 0.0
+        for rows, side in ((basis.element_dofs[:, upper], 1.0), (basis.element_dofs[:, ~upper], 0.0)):
+            d = rows.ravel()
+            p[d] = 2.0 + 3.0 * X[0, d] - X[1, d] + side * np.maximum(x_tip - X[0, d], 0.0)
+        return p
+
+    p_new = interpolate_scalar(bo, field(bo), bn)
+    X = bn.doflocs
+    cen = bn.mesh.p[:, bn.mesh.t].mean(axis=1)
+    clear = np.all(np.abs(bn.mesh.p[0, bn.mesh.t] - x_tip) > 0.3, axis=0)  # away from the kink at x_tip
+    for up in (True, False):
+        sel = ((cen[1] > 0) == up) & (clear | (not up))
+        d = np.unique(bn.element_dofs[:, sel].ravel())
+        want = 2.0 + 3.0 * X[0, d] - X[1, d] + (1.0 if up else 0.0) * np.maximum(x_tip - X[0, d], 0.0)
+        np.testing.assert_allclose(p_new[d], want, atol=1e-11)
+    # the two copies of a node on the old crack faces keep their own side's value
+    faces = new.face_pairs[0]
+    xs = new.mesh.p[0, faces[0]]
+    behind = (xs < x_tip - 0.06) & (faces[0] != faces[1])
+    np.testing.assert_allclose(p_new[faces[0, behind]] - p_new[faces[1, behind]], x_tip - xs[behind], atol=1e-11)
 
 
 def test_history_moves_by_arc_length_never_decreases_and_new_segments_are_virgin():

@@ -14,7 +14,7 @@ import numpy as np
 
 from ..errors import ParameterError
 from ..contact.solver import ContactModel
-from ..cohesive.transfer import interpolate_displacement
+from ..cohesive.transfer import interpolate_displacement, interpolate_scalar
 from .contact_growth_tip import _vector_basis
 
 __all__ = ["transfer_state"]
@@ -31,8 +31,8 @@ def _same_surface(a: Any, b: Any) -> bool:
 def transfer_state(old: ContactModel, new: ContactModel, x_old: np.ndarray) -> tuple[np.ndarray, dict]:
     """Carry displacement, cohesive and friction history from ``old`` to ``new`` (bodies matched by name).
 
-    Returns the new dof vector (pressure dofs of mixed bodies start at zero)
-    and what was done per pair (``"moved"`` or ``"reset"`` anchors).
+    Returns the new dof vector (the pressure of a mixed body interpolated like the displacement,
+    :func:`~crackkit.cohesive.transfer.interpolate_scalar`) and what was done per pair (``"moved"`` or ``"reset"`` anchors).
     """
     x_new = np.zeros(new.mb.ndofs)
     for j, nb in enumerate(new.mb.bodies):
@@ -45,6 +45,9 @@ def transfer_state(old: ContactModel, new: ContactModel, x_old: np.ndarray) -> t
         else:
             x_new[lo:lo + nb.model.n_u] = interpolate_displacement(_vector_basis(ob), xo[:ob.model.n_u],
                                                                    _vector_basis(nb))
+            if nb.model.n_p and ob.model.n_p:  # the pressure of a mixed body too (zero would unbalance it)
+                x_new[lo + nb.model.n_u:lo + nb.model.ndofs] = interpolate_scalar(
+                    ob.model.basis_p, xo[ob.model.n_u:ob.model.ndofs], nb.model.basis_p)
         for k, ci in enumerate(nb.interfaces):
             if k < len(ob.interfaces):
                 path = None if ci.path is None else ci.path.T

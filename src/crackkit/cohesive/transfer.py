@@ -2,8 +2,8 @@
 
 Two things move when the mesh is rebuilt around a longer path:
 
-* the **displacement**, interpolated from the old P1/P2 field at every new
-  node. The crack faces are the difficulty: a node of the new mesh on a
+* the **displacement** (and the pressure of a mixed body, :func:`interpolate_scalar`),
+  interpolated from the old P1/P2 field at every new node. The crack faces are the difficulty: a node of the new mesh on a
   crack face must take the value of *its own side* of the old mesh. Each new
   node is therefore looked up from inside one of its own elements (a probe a
   little way from the node towards that element's centroid): the old element
@@ -27,7 +27,7 @@ import numpy as np
 import skfem
 from scipy.spatial import cKDTree
 
-__all__ = ["locate", "interpolate_displacement", "transfer_history"]
+__all__ = ["locate", "interpolate_displacement", "interpolate_scalar", "transfer_history"]
 
 
 def _barycentric(tri: np.ndarray, x: np.ndarray) -> np.ndarray:
@@ -69,6 +69,31 @@ def _scalar(basis: skfem.Basis) -> tuple[Any, np.ndarray]:
     return inner, sd // 2
 
 
+def _interpolate_nodes(old_elem: Any, old_sd: np.ndarray, old_mesh: Any, new_sd: np.ndarray, new_mesh: Any,
+                       new_locs: np.ndarray, fields: np.ndarray, probe: float) -> tuple[np.ndarray, np.ndarray]:
+    """Old nodal ``fields`` (nf, n_old) evaluated at the new nodes, each looked up from its own side.
+
+    ``old_sd``/``new_sd``: element-to-node maps (nloc, nelems) of the scalar element; ``new_locs``
+    (2, n_new) the new nodes' positions. Returns ``(nodes, values (nf, len(nodes)))``.
+    """
+    flat = new_sd.ravel()
+    _, first = np.unique(flat, return_index=True)
+    ne = new_sd.shape[1]
+    e_new = first % ne
+    nodes = flat[first]
+    loc = new_locs[:, nodes]
+    cen = new_mesh.p[:, new_mesh.t[:, e_new]].mean(axis=1)
+    x_probe = loc + probe * (cen - loc)
+    e_old = locate(old_mesh, x_probe)
+    lam = _barycentric(old_mesh.p[:, old_mesh.t[:, e_old]], loc)
+    X = lam[1:]  # reference coordinates of the node in the old element
+    vals = np.zeros((fields.shape[0], nodes.size))
+    for i in range(old_sd.shape[0]):  # local basis functions (6 for P2): vectorised over the nodes
+        phi = np.asarray(old_elem.lbasis(X, i)[0]).ravel()
+        vals += phi * fields[:, old_sd[i, e_old]]
+    return nodes, vals
+
+
 def interpolate_displacement(old_basis: skfem.Basis, u_old: np.ndarray, new_basis: skfem.Basis,
                              probe: float = 1e-4) -> np.ndarray:
     """The old vector field at the nodes of the new basis, each node looked up from its own side.
@@ -91,30 +116,44 @@ def interpolate_displacement(old_basis: skfem.Basis, u_old: np.ndarray, new_basi
     u_old = np.asarray(u_old, dtype=float)
     old_elem, old_sd = _scalar(old_basis)
     _, new_sd = _scalar(new_basis)
-    new_mesh, old_mesh = new_basis.mesh, old_basis.mesh
-    # one (element, local index) per new scalar node
-    flat = new_sd.ravel()
-    _, first = np.unique(flat, return_index=True)
-    ne = new_sd.shape[1]
-    e_new = first % ne
-    nodes = flat[first]
-    loc = np.asarray(new_basis.doflocs)[:, 0::2][:, nodes]
-    cen = new_mesh.p[:, new_mesh.t[:, e_new]].mean(axis=1)
-    x_probe = loc + probe * (cen - loc)
-    e_old = locate(old_mesh, x_probe)
-    lam = _barycentric(old_mesh.p[:, old_mesh.t[:, e_old]], loc)
-    X = lam[1:]  # reference coordinates of the node in the old element
+    nodes, vals = _interpolate_nodes(old_elem, old_sd, old_basis.mesh, new_sd, new_basis.mesh,
+                                     np.asarray(new_basis.doflocs)[:, 0::2], np.vstack([u_old[0::2], u_old[1::2]]),
+                                     probe)
     u_new = np.zeros(new_basis.N)
-    nloc = old_sd.shape[0]
-    vals = np.zeros((2, nodes.size))
-    for i in range(nloc):  # local basis functions (6 for P2): vectorised over the nodes
-        phi = np.asarray(old_elem.lbasis(X, i)[0]).ravel()
-        s = old_sd[i, e_old]
-        vals[0] += phi * u_old[2 * s]
-        vals[1] += phi * u_old[2 * s + 1]
     u_new[2 * nodes] = vals[0]
     u_new[2 * nodes + 1] = vals[1]
     return u_new
+
+
+def interpolate_scalar(old_basis: skfem.Basis, p_old: np.ndarray, new_basis: skfem.Basis,
+                       probe: float = 1e-4) -> np.ndarray:
+    """The old scalar field (the pressure of a mixed body, say) at the nodes of the new basis, side by side.
+
+    The counterpart of :func:`interpolate_displacement` for a scalar Lagrange basis (P1 or P2):
+    each new node is looked up from inside one of its own elements, so the two faces of a crack
+    keep their own values (the pressure jumps across an open crack).
+
+    Parameters
+    ----------
+    old_basis, new_basis : skfem.Basis
+        Scalar P1 or P2 bases on the old and the new mesh (straight triangles).
+    p_old : ndarray
+        Old DOF vector.
+    probe : float
+        As in :func:`interpolate_displacement`.
+
+    Returns
+    -------
+    ndarray
+        New DOF vector.
+    """
+    p_old = np.asarray(p_old, dtype=float)
+    nodes, vals = _interpolate_nodes(old_basis.elem, np.asarray(old_basis.element_dofs), old_basis.mesh,
+                                     np.asarray(new_basis.element_dofs), new_basis.mesh,
+                                     np.asarray(new_basis.doflocs), p_old[None, :], probe)
+    p_new = np.zeros(new_basis.N)
+    p_new[nodes] = vals[0]
+    return p_new
 
 
 def transfer_history(old_model: Any, new_model: Any, method: str = "linear") -> tuple:
