@@ -247,32 +247,42 @@ def _newton(model, x0, t, max_iter, rtol, atol, backend, line_search, guess, fre
 #: iterations after which the event-controlled retry of :func:`increment` holds the contact set
 FREEZE_RETRY = 4
 
+#: iteration budget (per multiplier update) of :func:`increment`'s first attempt, from the secant
+#: prediction; the retry from the last converged state has the full ``max_iter``
+GUESS_ITER = 15
+
 
 def increment(model: ContactModel, x: np.ndarray, t: float, snap, *, guess: np.ndarray | None = None,
-              freeze_after: int | None = None, **newton_options):
+              freeze_after: int | None = None, guess_iter: int | None = GUESS_ITER, **newton_options):
     """One increment to ``t`` from the converged ``x``: :func:`newton` with its fallbacks.
 
-    From the predicted ``guess`` first, then (state restored from ``snap``)
+    From the predicted ``guess`` first (at most ``guess_iter`` iterations per
+    multiplier update, :data:`GUESS_ITER`: a prediction that does not converge
+    quickly is not worth the full budget), then (state restored from ``snap``)
     from ``x``; if that fails too while its contact set was still switching
     (chattering active set or stick/slip states) and event control was off,
     once more from ``x`` with the contact set held after
     :data:`FREEZE_RETRY` iterations (the severe-discontinuity iterations of
     the major codes), before the caller cuts the increment back. Returns ``newton``'s tuple, the iterations of every attempt summed.
     """
-    tries = [(guess, freeze_after)] if guess is not None else []
-    tries.append((None, freeze_after))
+    max_iter = newton_options.pop("max_iter", 30)
+    tries = [(guess, freeze_after, max_iter if guess_iter is None else min(guess_iter, max_iter))] \
+        if guess is not None else []
+    tries.append((None, freeze_after, max_iter))
     spent = 0
-    for k, (start, freeze) in enumerate(tries):
+    for k, (start, freeze, budget) in enumerate(tries):
         if k:
             model.restore(snap)
-        ok, x_new, its, hist, why = newton(model, x, t, guess=start, freeze_after=freeze, **newton_options)
+        ok, x_new, its, hist, why = newton(model, x, t, guess=start, freeze_after=freeze, max_iter=budget,
+                                           **newton_options)
         spent += its
         if ok:
             return ok, x_new, spent, hist, why
     if freeze_after is None and any(model.tracker.per_evaluation[-3:]):
         # the last attempt failed while its contact set was still switching: hold it
         model.restore(snap)
-        ok, x_new, its, hist, why = newton(model, x, t, freeze_after=FREEZE_RETRY, **newton_options)
+        ok, x_new, its, hist, why = newton(model, x, t, freeze_after=FREEZE_RETRY, max_iter=max_iter,
+                                           **newton_options)
         spent += its
     return ok, x_new, spent, hist, why
 
