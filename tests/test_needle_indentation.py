@@ -23,7 +23,8 @@ def _indent(c: float, leading: str = "left"):
     from crackkit.contact.solver import ContactModel, solve
 
     s = NeedleSetup(needle=NeedleGeometry(c=c, length=30.0 + c, leading=leading), block=GelBlock(18.0, 16.0),
-                    depth=0.3, steps=6, h_gel=4.0, h_crack=0.8, h_needle=1.5, h_needle_tip=0.4, entry="conforming")
+                    depth=0.3, steps=6, h_gel=4.0, h_crack=0.8, h_needle=1.5, h_needle_tip=0.4, entry="conforming",
+                    smoothing="none")  # the figures below were measured on the faceted tip
     setup = s.contact_setup()
     model = ContactModel(setup.bodies, setup.pairs, setup.rigid)
     res = solve(model, t_end=1.0, steps=setup.steps, dt_min=1.0 / setup.steps / 512)

@@ -61,6 +61,15 @@ class NeedleSetup:
     penetration_tol: float | None = None
     #: radius of the rounded corners of the gel's mouth (0: sharp)
     mouth_radius: float = 0.0
+    #: element size around the rounded mouth corners (``None``: ``mouth_radius / 3``, at most
+    #: ``h_crack``): the lip is stretched round the needle's bevel and dragged down by friction, and
+    #: one element across its arc distorts first (``benchmarks/README.md``, "The mouth")
+    h_mouth: float | None = None
+    #: master geometry of the needle-gel pair: ``"hermite"``, the needle's outline C1-smoothed (its tip
+    #: arc and the bevel-flank vertices; the step of an offset tip stays sharp), or ``"none"``, its facets.
+    #: Gel points sliding round the faceted tip switch facet at its vertices, where the normal jumps, from
+    #: one Newton iteration to the next and the iteration orbits the kink
+    smoothing: str = "hermite"
     #: the needle's tip arc as curved (isoparametric P2) facets; off by default: against the gel's straight
     #: chords of the same arc the curved tip starts interpenetrating (depth ~ h^2 / 8 R), which put the
     #: indentation's energy error at 0.7 % where the chords on both sides give 0.4 %
@@ -80,6 +89,8 @@ class NeedleSetup:
         for key in ("E_gel", "E_needle", "Gc", "sigma_max", "notch_depth", "a_cz", "depth", "h_gel", "h_crack",
                     "h_needle", "h_needle_tip", "penalty_factor"):
             number(key, getattr(self, key), gt=0.0)
+        if self.h_mouth is not None:
+            number("h_mouth", self.h_mouth, gt=0.0)
         number("mu", self.mu, ge=0.0)
         number("free_crack", self.free_crack, ge=0.0)
         for key in ("nu_gel", "nu_needle"):
@@ -94,6 +105,7 @@ class NeedleSetup:
             raise ParameterError("notch_depth", self.notch_depth, f"< {0.9 * reach:.4g}: the notch must stay on the "
                                  "needle's tip faces (below the heel of the bevel and the trailing apex)")
         choice("entry", self.entry, ("sharp", "conforming"))
+        choice("smoothing", self.smoothing, ("hermite", "none"))
         if not self.needle.b < 0.5 * self.block.width:
             raise ParameterError("b", self.needle.b, f"a needle narrower than half the block {0.5 * self.block.width:g}")
 
@@ -161,9 +173,18 @@ class NeedleSetup:
         from crackkit.mesh import build_mesh
 
         cracks = [self.crack()] if cracks is None else [getattr(c, "path", c) for c in cracks]
+        refine = [(0.0, 0.0, self.h_crack, 2.0 * self.needle.b)]
+        h_mouth = self.mouth_radius / 3.0 if self.h_mouth is None else self.h_mouth
+        if self.mouth_radius > 0.0 and h_mouth < self.h_crack:
+            for arc in self.mouth_arcs():
+                refine.append((float(arc.center[0]), float(arc.center[1]), h_mouth,
+                               max(4.0 * self.mouth_radius, 2.0 * self.h_crack)))
         return build_mesh(self.gel_domain(), cracks, h=self.h_gel, h_tip=self.h_crack,
-                          h_crack=self.h_crack, tip_radius=4 * self.h_crack, growth=0.3,
-                          refine=[(0.0, 0.0, self.h_crack, 2.0 * self.needle.b)])
+                          h_crack=self.h_crack, tip_radius=4 * self.h_crack, growth=0.3, refine=refine)
+
+    def mouth_arcs(self) -> list:
+        """The rounded corners of the gel's mouth (the pieces named ``mouth``; none if ``mouth_radius = 0``)."""
+        return [p for p in self.gel_domain().boundary if p.name == "mouth"]
 
     def needle_mesh(self):
         from crackkit.mesh import build_mesh
@@ -223,8 +244,7 @@ class NeedleSetup:
             (["inner"] if g.c > 0 else [])
         slave = ["notch", "crack0_plus", "crack0_minus", "top"] + (["notch_root"] if self.entry == "conforming" else []) \
             + (["mouth"] if self.mouth_radius > 0 else [])
-        pairs = [PairSpec("gel", slave, "needle", master,
-                          mu=self.mu,
+        pairs = [PairSpec("gel", slave, "needle", master, mu=self.mu, smoothing=self.smoothing,
                           penalty_factor=self.penalty_factor, penetration_tol=self.penetration_tol,
                           name="gel-needle"),
                  PairSpec("needle", ["flank_left"], "wall_left", name="wall-left"),
