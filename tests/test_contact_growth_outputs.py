@@ -62,6 +62,10 @@ def test_tip_columns_are_nan_before_the_first_insertion_and_the_fit_after(tilted
         (kink["fit_K_I"], kink["fit_K_II"], kink["fit_T"])
     for r in res.history[first:]:
         assert math.isfinite(r["K_I"]) and r["K_I"] > 0 and math.isfinite(r["K_II"]) and math.isfinite(r["T"])
+    # whether the fit could be vouched for is in every row after it, and said in the notes when it could not
+    assert all(r["K_trusted"] == -1 for r in res.history[:first])
+    assert all(r["K_trusted"] == int(kink["fit_trusted"]) for r in res.history[first:])
+    assert kink["fit_trusted"] or any("cannot be vouched for" in n for n in res.notes)
     rows = _csv(out / "history.csv")
     assert {"K_I", "K_II", "T", "deflection"} <= set(rows[0])
     assert math.isnan(float(rows[0]["K_I"])) and float(rows[-1]["K_I"]) == pytest.approx(res.history[-1]["K_I"])

@@ -99,3 +99,18 @@ def test_only_criteria_that_read_T_get_the_fit():
     assert reads_t_stress(Thirty())
     res = run("sent", parameters=dict(a=0.3, h=0.1, h_tip=0.01), criterion="mts", steps=0, fields=False)
     assert res.history[0]["T"] is None
+
+
+def test_a_fit_inside_the_process_zone_or_at_the_tip_is_not_vouched_for():
+    from crackkit.fracture.tipstate import fit_radii, fit_trusted
+
+    # the radii of fit_radii without a cap are trusted: r_in = max(2 l_load, 3 h)
+    r_in, _ = fit_radii(0.2, 0.05)
+    assert fit_trusted(r_in, 0.2, 0.05) == (True, "")
+    # a contact point 0.3 from the tip caps r_out at 0.27 and pulls r_in to 0.135, inside l_load = 0.2
+    r_in, r_out = fit_radii(0.2, 0.05, (0.3,), cap=0.9)
+    ok, why = fit_trusted(r_in, 0.2, 0.05)
+    assert r_out == pytest.approx(0.27) and not ok and "loaded length" in why
+    # within two elements of the tip
+    ok, why = fit_trusted(0.09, 0.01, 0.05)
+    assert not ok and "two elements" in why

@@ -339,6 +339,9 @@ def grow_contact(problem: Any, *, out: str | Path | None = None, progress: Calla
                                  **{f"theta_{r}_deg": math.degrees(v) for r, v in alt.items()},
                                  **{f"theta_{n}_deg": math.degrees(v) for n, v in thetas.items()},
                                  **{f"fit_{key}": v for key, v in fit.items()}})
+            if fit.get("trusted") is False:  # a K crackkit cannot vouch for: said, not silently used
+                result.notes.append(f"insertion {counters['insertions'] + 1} (t = {t:.6g}): the tip's K is from "
+                                    f"a fit that cannot be vouched for ({fit.get('untrusted_why')})")
             grown = cracks[k].extended(e, da, tip.direction + th)
             pos, _ = grown.path.tip(e)
             if domain is not None and (not domain.contains(pos[None])[0]

@@ -55,10 +55,14 @@ def tip_columns(kinks: Sequence[dict]) -> dict[str, float]:
     Returns
     -------
     dict
-        ``{"K_I": ..., "K_II": ..., "T": ...}`` (floats; NaN before the first insertion and without a fit).
+        ``{"K_I": ..., "K_II": ..., "T": ..., "K_trusted": ...}`` (floats; NaN before the first insertion
+        and without a fit; ``K_trusted`` 1 or 0, whether the fit's annulus could be vouched for,
+        :func:`crackkit.fracture.tipstate.fit_trusted`, -1 without a fit).
     """
     last = kinks[-1] if kinks else {}
-    return {key: float(last.get(f"fit_{key}", math.nan)) for key in ("K_I", "K_II", "T")}
+    out = {key: float(last.get(f"fit_{key}", math.nan)) for key in ("K_I", "K_II", "T")}
+    out["K_trusted"] = int(bool(last.get("fit_trusted", False))) if "fit_trusted" in last else -1
+    return out
 
 
 def vertex_stress(body: Any, u_body: np.ndarray) -> np.ndarray:

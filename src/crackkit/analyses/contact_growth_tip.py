@@ -29,7 +29,7 @@ from ..cohesive.insertion import leading_criticality
 from ..fem.fields import FiniteStrainSampler, nodal_gradient, nodal_stress
 from ..fracture.criteria import kink
 from ..fracture.tip import TipState
-from ..fracture.tipstate import TipK, fit_radii, tip_k, tip_state
+from ..fracture.tipstate import TipK, fit_radii, fit_trusted, tip_k, tip_state
 
 __all__ = ["body_criticality", "body_tip_state", "loaded_length", "contact_distance", "body_fields",
            "small_strain_ring", "read_tip", "FitFailed"]
@@ -181,8 +181,10 @@ def body_tip_state(body: Any, u_body: np.ndarray, path: Any, end: int, *, stress
     the distances ``d_boundary``, ``d_contact``, each capped at 0.9); under finite
     strain and without fixed ``radii`` moved out to where ``|Grad u| <=
     strain_limit`` (:func:`small_strain_ring`). ``info`` (a dict) receives
-    ``r_in``, ``r_out``, ``l_load``, ``T``, ``residual``, ``points`` of the fit (and
-    ``grad_max``, the largest ``|Grad u|`` on the ring, under finite strain). A
+    ``r_in``, ``r_out``, ``l_load``, ``T``, ``residual``, ``points`` of the fit,
+    ``trusted`` and ``untrusted_why`` (:func:`crackkit.fracture.tipstate.fit_trusted`: the
+    annulus pulled inside the process zone or to the tip by a cap; fixed ``radii`` are
+    trusted), and ``grad_max``, the largest ``|Grad u|`` on the ring, under finite strain. A
     failed fit raises.
 
     ``stress`` (small strain) or ``grad`` and ``pressure`` (finite strain) are the
@@ -219,8 +221,9 @@ def body_tip_state(body: Any, u_body: np.ndarray, path: Any, end: int, *, stress
                   end, radii=(r_in, r_out))
         if info is not None:
             f = k.fit
+            trusted, why = fit_trusted(r_in, l_load, h_tip or 0.0) if radii is None else (True, "")
             info.update(r_in=r_in, r_out=r_out, l_load=l_load, T=f.T, residual=f.residual, points=f.points,
-                        d_boundary=d_boundary, d_contact=d_contact, **extra)
+                        d_boundary=d_boundary, d_contact=d_contact, trusted=trusted, untrusted_why=why, **extra)
     return tip_state(pos, direction, mat, K_I=k.K_I, K_II=k.K_II, mesh=body.skmesh, stress=stress,
                      T=None if k.fit is None else k.fit.T, fields=sampler)
 

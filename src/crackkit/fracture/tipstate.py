@@ -29,7 +29,7 @@ from .sif import compute_sif, default_radius
 from .tip import TipState
 from .tipfit import WilliamsFit, fit_williams
 
-__all__ = ["tip_state", "tip_states", "fit_t_stress", "straight_length", "T_FIT_INNER", "T_FIT_STRAIGHT", "TipK",
+__all__ = ["tip_state", "tip_states", "fit_t_stress", "fit_trusted", "straight_length", "T_FIT_INNER", "T_FIT_STRAIGHT", "TipK",
            "tip_k", "fit_radii", "tip_info", "K_METHODS"]
 
 #: How :func:`tip_k` reads K at a tip.
@@ -260,6 +260,27 @@ def fit_radii(l_load: float, h_tip: float, distances: Iterable[float] = (), *, c
     r_in = max(2.0 * float(l_load), 3.0 * float(h_tip))
     r_out = min([4.0 * r_in, *(cap * float(d) for d in distances)])
     return min(r_in, 0.5 * r_out), r_out
+
+
+def fit_trusted(r_in: float, l_load: float, h_tip: float) -> tuple[bool, str]:
+    """Whether a Williams fit on the annulus from ``r_in`` can be vouched for, and why not.
+
+    The annulus must start beyond the loaded length of the faces behind the cohesive tip (the
+    process zone: on ``cohesive-inclined`` an annulus ``(1, 4) l_c`` gave the LEFM kinks within
+    0.5 deg, ``(0.5, 2) l_c`` only within 4.8 deg, see :func:`fit_radii`) and two elements from the
+    tip. The caps of :func:`fit_radii` (a boundary, a contact point near the tip) can pull it inside.
+
+    Returns
+    -------
+    (bool, str)
+        ``(True, "")``, or ``(False, reason)``.
+    """
+    why = []
+    if math.isfinite(l_load) and r_in < l_load * (1.0 - 1e-9):
+        why.append(f"annulus starts at r_in = {r_in:.3g}, inside the loaded length {l_load:.3g}")
+    if r_in < 2.0 * h_tip * (1.0 - 1e-9):
+        why.append(f"annulus starts at r_in = {r_in:.3g}, within two elements ({h_tip:.3g}) of the tip")
+    return (not why), "; ".join(why)
 
 
 def tip_info(cmesh: Any, index: int, end: int) -> Any:
