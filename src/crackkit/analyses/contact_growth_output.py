@@ -31,7 +31,7 @@ import numpy as np
 from ..contact.solver import ContactModel
 from ..io.run_writer import RunWriter, von_mises
 from ..io.writer import path_title, plot_path, save_xy_plot
-from ..materials.base import cofactor2, det2
+from ..fem.fields import cauchy_stress
 from .contact import body_field_data, write_slave_points
 from .contact_growth_options import ContactGrowthResult
 from .contact_growth_tip import body_fields
@@ -86,17 +86,10 @@ def vertex_stress(body: Any, u_body: np.ndarray) -> np.ndarray:
     pre = body_fields(body, u_body)
     if "stress" in pre:
         return np.asarray(pre["stress"], float)
-    model = body.model
     F = np.array(pre["grad"], float)
     F[0, 0] += 1.0
     F[1, 1] += 1.0
-    P = np.asarray(model.material.pk1(F), float)
-    if "pressure" in pre:
-        J = det2(F)
-        vs = getattr(model.material, "volume_strain", None)
-        g, g1 = (J - 1.0, np.ones_like(J)) if vs is None else vs(J)[:2]
-        P = P + (np.asarray(pre["pressure"], float) - model.K * g) * g1 * cofactor2(F)
-    s = np.einsum("iJn,kJn->ikn", P, F) / det2(F)
+    s = cauchy_stress(body.model.material, F, pre.get("pressure"), body.model.K if "pressure" in pre else None)
     return np.array([s[0, 0], s[1, 1], s[0, 1]])
 
 

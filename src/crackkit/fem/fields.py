@@ -17,6 +17,29 @@ import skfem
 from ..materials.base import cofactor2, det2, volumetric_modulus
 
 
+def volume_strain(material: Any, F: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The mixed form's volume strain ``g(J)`` and ``g'(J)`` at ``F`` (``J - 1`` and 1 by default)."""
+    vs = getattr(material, "volume_strain", None)
+    J = det2(F)
+    if vs is None:
+        return J - 1.0, np.ones_like(J)
+    g0, g1, _ = vs(J)
+    return np.broadcast_to(g0, J.shape), np.broadcast_to(g1, J.shape)
+
+
+def cauchy_stress(material: Any, F: np.ndarray, pressure: np.ndarray | None = None,
+                  K: float | None = None) -> np.ndarray:
+    """Cauchy stress ``P F^T / J`` (2, 2, ...) of ``material`` at ``F`` (2, 2, ...).
+
+    A mixed u-p body (``pressure`` given, bulk modulus ``K``) adds ``(p - K g) g'(J) cof F`` to ``P``.
+    """
+    P = np.asarray(material.pk1(F), float)
+    if pressure is not None:
+        g, g1 = volume_strain(material, F)
+        P = P + (np.asarray(pressure, float) - K * g) * g1 * cofactor2(F)
+    return np.einsum("iJ...,kJ...->ik...", P, F) / det2(F)
+
+
 def nodal_stress(basis: skfem.Basis, u: np.ndarray, material, pressure: np.ndarray | None = None) -> np.ndarray:
     """Vertex stresses (sxx, syy, sxy), area-weighted averages of the adjacent elements.
 
@@ -196,12 +219,7 @@ class FiniteStrainSampler(FESampler):
         return H, F, p
 
     def _volume(self, F: np.ndarray):
-        vs = getattr(self.material, "volume_strain", None)
-        J = det2(F)
-        if vs is None:
-            return J - 1.0, np.ones_like(J)
-        g0, g1, _ = vs(J)
-        return np.broadcast_to(g0, J.shape), np.broadcast_to(g1, J.shape)
+        return volume_strain(self.material, F)
 
     def gradient(self, r, theta) -> np.ndarray:
         """``Grad u`` (2, 2, *shape) at the polar points, global components."""
@@ -219,11 +237,7 @@ class FiniteStrainSampler(FESampler):
     def cauchy(self, r, theta) -> np.ndarray:
         """Cauchy stress (2, 2, *shape) at the polar points, global components."""
         _, F, p = self._state(r, theta)
-        P = np.asarray(self.material.pk1(F), float)
-        if self.mixed:
-            g, g1 = self._volume(F)
-            P = P + (p - self.K * g) * g1 * cofactor2(F)
-        return np.einsum("iJ...,kJ...->ik...", P, F) / det2(F)
+        return cauchy_stress(self.material, F, p if self.mixed else None, self.K)
 
     def stress(self, r, theta):
         s = self.cauchy(r, theta)
