@@ -16,7 +16,20 @@ writes, as the jobs finish:
 * ``sweep.json``: the same with each job's full summary, paths and
   force-displacement record;
 * ``sweep_paths.png`` (crack paths overlaid) and, when the runs have a
-  force-displacement record, ``sweep_force_displacement.png``.
+  force-displacement record, ``sweep_force_displacement.png``;
+* ``fig2.png``, when the runs have a force record (history columns
+  ``displacement`` and ``force``) and a varied parameter takes two values or
+  more: one row of panels per varied parameter, its family of runs
+  (:func:`crackkit.io.families.families`), force against ``D`` and, when the
+  histories have ``deflection``, the deflection against ``D``
+  (:func:`crackkit.io.compare.plot_force_deflection`). Those runs also get the
+  curvature of their path in ``sweep.csv``, the fit ``deflection = kappa D**2 / 2``
+  beyond the entry: ``kappa``, ``kappa_r2``, ``kappa_basis``, ``kappa_points``
+  (:func:`crackkit.io.families.curvature`).
+
+A job's force record comes from its record (``curve``: ``displacement``, ``force``,
+and ``deflection``, ``insertions`` when the history has them) or, when that lacks
+them, from ``out/<job>/history.csv``.
 """
 from __future__ import annotations
 
@@ -39,12 +52,16 @@ from .parallel import iter_jobs
 from ..plugin.manager import components
 from ..io.jsonio import jsonable
 from ..io.writer import path_figsize, setup_path_axes
+from ..io.compare import plot_force_deflection
+from ..io.families import curvature, families, has_force, read_history, table
 
 __all__ = ["SweepJob", "SweepResult", "grid", "sweep"]
 
 #: Summary entries copied into ``sweep.csv`` when a run has them.
 HEADLINE = ("steps", "insertions", "final_crack_length", "peak_force", "peak_displacement", "final_force",
             "max_energy_error", "dofs")
+#: History columns kept in a job's ``curve`` record (when the history has ``displacement`` and ``force``).
+CURVE_COLUMNS = ("displacement", "force", "deflection", "insertions")
 
 
 @dataclass(frozen=True)
@@ -86,7 +103,8 @@ class SweepResult:
 
     def table(self) -> list[dict]:
         """One flat row per job (what ``sweep.csv`` holds)."""
-        return [_row(j, r) for j, r in zip(self.jobs, self.records)]
+        out = None if self.out is None else Path(self.out)
+        return [_row(j, r, out) for j, r in zip(self.jobs, self.records)]
 
 
 def grid(vary: dict[str, Sequence[Any]], criteria: Sequence[str] = ()) -> list[SweepJob]:
@@ -116,8 +134,7 @@ def _run_job(kwargs: dict) -> dict:
     hist = getattr(res, "history", []) or []
     curve = None
     if hist and "force" in hist[0] and "displacement" in hist[0]:
-        curve = {"displacement": [float(h.get("displacement", math.nan)) for h in hist],
-                 "force": [float(h.get("force", math.nan)) for h in hist]}
+        curve = {k: [float(h.get(k, math.nan)) for h in hist] for k in CURVE_COLUMNS if k in hist[0]}
     first = {}
     if hist and math.isfinite(float(hist[0].get("K_I", math.nan) or math.nan)):  # LEFM: the first step's SIFs
         first = {"K_I_first": hist[0].get("K_I"), "K_II_first": hist[0].get("K_II")}
@@ -190,7 +207,7 @@ def sweep(problem: str, vary: dict[str, Sequence[Any]], *, criteria: Sequence[st
             result.records[i] = rec
             done += 1
             if writer is not None:
-                writer.add(_row(jobs[i], rec))
+                writer.add(_row(jobs[i], rec, out_dir))
             if progress is not None:
                 status = rec["status"] if rec["status"] == "done" else f"FAILED ({rec['error'][:80]})"
                 progress(done, len(jobs), f"{jobs[i].label}: {status} ({rec['wall_time']:.1f} s)")
@@ -207,7 +224,25 @@ def sweep(problem: str, vary: dict[str, Sequence[Any]], *, criteria: Sequence[st
     return result
 
 
-def _row(job: SweepJob, rec: dict | None) -> dict:
+def _job_table(job: SweepJob, rec: dict | None, out: Path | None) -> dict:
+    """The force record of a finished job as float columns (empty without one).
+
+    The record's ``curve``; when it lacks ``deflection`` or ``insertions`` (or there
+    is none) and ``out/<job>/history.csv`` has a force record, that file's columns.
+    """
+    if not rec or rec.get("status") != "done":
+        return {}
+    cols = table(rec.get("curve"))
+    if has_force(cols) and "deflection" in cols and "insertions" in cols:
+        return cols
+    if out is not None:
+        hist = read_history(Path(out) / job.name)
+        if has_force(hist):
+            return hist
+    return cols if has_force(cols) else {}
+
+
+def _row(job: SweepJob, rec: dict | None, out: Path | None = None) -> dict:
     row: dict[str, Any] = {"job": job.name, **job.values, "criterion": job.criterion or ""}
     if rec is None:
         row["status"] = "not run"
@@ -233,6 +268,9 @@ def _row(job: SweepJob, rec: dict | None) -> dict:
     kinks = s.get("kinks")
     if isinstance(kinks, list) and kinks:
         row["first_kink_deg"] = kinks[0].get("theta_deg")
+    fit = curvature(_job_table(job, rec, out))
+    if fit is not None:
+        row.update(fit.columns())
     return row
 
 
@@ -314,3 +352,38 @@ def _plots(out: Path, result: SweepResult) -> None:
         fig.tight_layout()
         fig.savefig(out / "sweep_force_displacement.png", dpi=150)
         plt.close(fig)
+    _family_plot(out, result)
+
+
+#: Line styles of the families of one varied parameter (a grid of two or more: one per family).
+FAMILY_STYLES = ("-", "--", "-.", (0, (5, 1, 1, 1, 1, 1)))
+
+
+def _family_plot(out: Path, result: SweepResult) -> None:
+    """``fig2.png``: per varied parameter its families, force (and deflection) against ``D``."""
+    if not result.jobs:
+        return
+    tables = {j.index: _job_table(j, r, out) for j, r in zip(result.jobs, result.records)}
+    if not any(has_force(t) for t in tables.values()):
+        return
+    points = [{**j.values, **({"criterion": j.criterion} if j.criterion else {})} for j in result.jobs]
+    fams = families(points, list(result.jobs[0].values))
+    colors = ["C0", "C1", "C2", "C3", "C4", "C5", "C6", "C7", "C8", "C9"]
+    rows = []
+    for key in dict.fromkeys(f.key for f in fams):
+        group = [f for f in fams if f.key == key]
+        order = list(dict.fromkeys(repr(v) for f in group for v in f.values))
+        # the coordinates that tell the families of this key apart (none for a one-parameter sweep)
+        differ = [k for k, _ in group[0].fixed if len({repr(dict(f.fixed)[k]) for f in group}) > 1]
+        curves = []
+        for n, f in enumerate(group):
+            tag = " ".join(f"{k}={dict(f.fixed)[k]}" for k in differ)
+            for i, v in zip(f.members, f.values):
+                if has_force(tables[i]):
+                    curves.append({"label": f"{key}={v}" + (f" ({tag})" if tag else ""), "table": tables[i],
+                                   "color": colors[order.index(repr(v)) % len(colors)],
+                                   "linestyle": FAMILY_STYLES[n % len(FAMILY_STYLES)]})
+        if curves:
+            rows.append((f"{result.problem}, {key}", curves))
+    if rows:
+        plot_force_deflection(out / "fig2.png", rows)

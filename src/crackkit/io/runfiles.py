@@ -32,7 +32,8 @@ OUTPUT_FILES = (
     "history.csv", "path.csv", "summary.json", "fields.vtu.series", "field.vtu",
     "path.png", "sif_angles.png", "force_displacement.png", "energy.png", "force_penetration.png",
     "deflection_penetration.png", "compare.csv", "compare.json", "compare_paths.png",
-    "sweep.csv", "sweep.json", "sweep_paths.png", "sweep_force_displacement.png", "sweep_plot_error.txt",
+    "sweep.csv", "sweep.json", "sweep_paths.png", "sweep_force_displacement.png", "sweep_plot_error.txt", "fig2.png",
+    "compare_force_deflection.png",
     "bench.csv", "bench.json", "report.md", "report.html", "bench_kink.png", "bench_inclined.png",
 )
 #: Files of the ``fields/`` subfolder (VTU series of growth, cohesive and contact runs).
