@@ -208,3 +208,30 @@ def test_c_zero_is_the_symmetric_tip():
     g = Needle(c=0.0).setup().placed_needle()
     pts = _points(g)
     assert g.symmetric and _same_point_sets(pts, pts * np.array([-1.0, 1.0]))
+
+
+@pytest.mark.parametrize("gap", [0.0, 0.01, 0.3])
+def test_the_guide_walls_stand_wall_gap_clear_of_the_flanks(gap):
+    s = Needle(c=8.0, wall_gap=gap).setup()
+    g = s.placed_needle()
+    left, right = s.walls()
+    flanks = {p.name: p for p in g.pieces() if p.name in ("flank_left", "flank_right")}
+    x_left = min(flanks["flank_left"].start[0], flanks["flank_left"].end[0])
+    x_right = max(flanks["flank_right"].start[0], flanks["flank_right"].end[0])
+    assert np.asarray(left.points)[:, 0] == pytest.approx(x_left - gap, abs=1e-12)
+    assert np.asarray(right.points)[:, 0] == pytest.approx(x_right + gap, abs=1e-12)
+    assert x_right - x_left == pytest.approx(g.b)
+    assert min(np.asarray(left.points)[:, 1]) > 0.0   # the walls stand above the gel's surface
+
+
+def test_the_default_wall_gap_is_small_against_the_needle():
+    assert 0.0 < Needle().wall_gap <= 0.01 * Needle().b
+
+
+@pytest.mark.parametrize("c", [0.0, 8.0, 32.0])
+def test_a_deep_notch_is_allowed_up_to_the_heel_of_the_leading_bevel(c):
+    s = Needle(c=c, W=80.0, H=80.0, notch_depth=12.0, free_crack=2.0).setup()
+    reach = s.needle.bevel_length
+    assert s.notch_depth < 0.9 * reach
+    with pytest.raises(ParameterError, match="notch_depth"):
+        Needle(c=c, W=200.0, H=200.0, notch_depth=0.95 * reach).setup()

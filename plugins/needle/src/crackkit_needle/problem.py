@@ -100,6 +100,8 @@ class Needle(Problem):
         "smoothing": Param("hermite", "master geometry of the needle in contact: hermite (its outline C1-smoothed) or "
                            "none (its facets; gel points sliding round the faceted tip switch facet at its "
                            "vertices, where the normal jumps, and Newton orbits the kink)", choices=("hermite", "none")),
+        "wall_gap": Param(0.01, "clearance between each of the needle's flanks and its guide wall (at zero gap the flank "
+                           "points flip open and closed at round-off and Newton chatters)", ge=0.0),
         "free_crack": Param(None, _by_preset("free_crack", "traction-free crack between the notch's root and the "
                                              "cohesive segment"), ge=0.0, kind="float", optional=True),
         "depth": Param(None, _by_preset("depth", "penetration D at the end of the schedule"), gt=0.0, kind="float",
@@ -187,7 +189,7 @@ class Needle(Problem):
                            nu_gel=self.nu_gel, E_needle=self.E_needle, nu_needle=self.nu_needle, Gc=self.Gc,
                            sigma_max=self.sigma_max, mu=self.mu, notch_depth=self.notch_depth, a_cz=self.a_cz,
                            entry=self.entry, free_crack=self.free_crack, mouth_radius=self.mouth_radius,
-                           h_mouth=self.h_mouth, smoothing=self.smoothing,
+                           h_mouth=self.h_mouth, smoothing=self.smoothing, wall_gap=self.wall_gap,
                            depth=self.depth, steps=self.steps, h_gel=self.h_gel, h_crack=self.h_crack,
                            h_needle=self.h_needle, h_needle_tip=self.h_needle_tip,
                            large_deformation=self.large_deformation, penalty_factor=self.penalty_factor,

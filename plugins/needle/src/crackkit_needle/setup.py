@@ -84,6 +84,8 @@ class NeedleSetup:
     #: length of the traction-free crack between the notch's root and the cohesive segment (the cut of the
     #: puncture that the tip sits in)
     free_crack: float = 0.0
+    #: clearance between each flank and its guiding wall (0: the walls touch the flanks)
+    wall_gap: float = 0.0
 
     def __post_init__(self) -> None:
         for key in ("E_gel", "E_needle", "Gc", "sigma_max", "notch_depth", "a_cz", "depth", "h_gel", "h_crack",
@@ -93,6 +95,7 @@ class NeedleSetup:
             number("h_mouth", self.h_mouth, gt=0.0)
         number("mu", self.mu, ge=0.0)
         number("free_crack", self.free_crack, ge=0.0)
+        number("wall_gap", self.wall_gap, ge=0.0)
         for key in ("nu_gel", "nu_needle"):
             number(key, getattr(self, key), gt=-1.0, lt=0.5)
         root = -float(self.notch_outline().tip_point()[1])  # depth of the notch's root (sharp apex or rounded)
@@ -100,10 +103,10 @@ class NeedleSetup:
             raise ParameterError("a_cz", self.a_cz, f"notch root depth {root:.4g} + free_crack + a_cz below half "
                                  f"the block height {0.5 * self.block.height:g}")
         g = self.needle
-        reach = g.bevel_length if g.c == 0 else min(g.c, g.bevel_length)
+        reach = g.bevel_length
         if not self.notch_depth < 0.9 * reach:
             raise ParameterError("notch_depth", self.notch_depth, f"< {0.9 * reach:.4g}: the notch must stay on the "
-                                 "needle's tip faces (below the heel of the bevel and the trailing apex)")
+                                 "needle's tip faces (below the heel of the leading bevel)")
         choice("entry", self.entry, ("sharp", "conforming"))
         choice("smoothing", self.smoothing, ("hermite", "none"))
         if not self.needle.b < 0.5 * self.block.width:
@@ -217,9 +220,24 @@ class NeedleSetup:
 
         return components().cohesive_laws.create(self.law, Gc=self.Gc, sigma_max=self.sigma_max)
 
+    def walls(self) -> list:
+        """The two guide walls ``wall_left``, ``wall_right``: vertical, ``wall_gap`` clear of the flanks.
+
+        They run from just above the gel's surface (``y = 0.5``) to 10 above the needle's top. A gap
+        (default of the ``needle`` problem 0.01) keeps the flanks off the walls at the start: touching
+        them at zero gap, the flank points flip open and closed at round-off and Newton chatters
+        (an offset tip's first increments).
+        """
+        from crackkit.contact import RigidSurface
+
+        g = self.placed_needle()
+        xw, top, y0 = 0.5 * g.b + self.wall_gap, g.apex_y + g.length, 0.5
+        return [RigidSurface("wall_left", [(-xw, top + 10.0), (-xw, y0)], side="left"),
+                RigidSurface("wall_right", [(xw, y0), (xw, top + 10.0)], side="left")]
+
     def contact_setup(self, cracks=None, free=None):
         """Bodies ``gel`` and ``needle``, walls ``wall_left``/``wall_right``, pairs ``gel-needle``, ``walls``."""
-        from crackkit.contact import Body, Fix, PairSpec, RigidSurface
+        from crackkit.contact import Body, Fix, PairSpec
         from crackkit.contact.cohesive import CohesiveSpec
         from crackkit.contact.solver import ContactSetup
 
@@ -236,10 +254,7 @@ class NeedleSetup:
                       [Fix("top", ux=0.0, uy=lambda t: -d * min(max(t, 0.0), 1.0))],
                       large_deformation=self.large_deformation)
         g = self.placed_needle()
-        hb, top = 0.5 * g.b, g.apex_y + g.length
-        y0 = 0.5  # the walls end just above the gel's surface
-        walls = [RigidSurface("wall_left", [(-hb, top + 10.0), (-hb, y0)], side="left"),
-                 RigidSurface("wall_right", [(hb, y0), (hb, top + 10.0)], side="left")]
+        walls = self.walls()
         master = ["tip", "bevel_leading", "bevel_trailing", "flank_left", "flank_right"] + \
             (["inner"] if g.c > 0 else [])
         slave = ["notch", "crack0_plus", "crack0_minus", "top"] + (["notch_root"] if self.entry == "conforming" else []) \
