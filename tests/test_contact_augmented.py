@@ -94,3 +94,33 @@ def test_sliding_block_with_augmented_lagrangian_keeps_coulomb_and_the_energy_ba
     assert f["normal"] == pytest.approx(pb.normal_load, rel=1e-10)
     for rec in res.steps:
         assert rec.energy_error < 1e-3, (rec.t, rec.energy_error)   # measured at most 2.1e-4
+
+
+def test_multipliers_move_with_the_slave_when_it_is_remeshed():
+    """Contact growth remeshes the slave body: its multipliers must come along (a fresh pair has none).
+
+    The uniformly pressed patch: the multipliers carry the pressure ``P0`` (closed form); after the lower
+    block is remeshed finer, the transferred multipliers still carry it and the equilibrium of the new
+    model needs no Uzawa update.
+    """
+    from crackkit.analyses.contact_growth_transfer import transfer_state
+    from crackkit.contact.solver import newton
+
+    m, res, pr, _ = _patch(1e-4, "P1", steps=2)
+    mat = LinearElastic(1000.0, 0.3)
+    lower = Body("lower", _block(-0.5, 0.0, 10, 5), mat, [Fix("bottom", uy=0.0), Fix("left", ux=0.0)], element="P1")
+    upper = Body("upper", _block(0.0, 0.5, 11, 5), mat, [Fix("left", ux=0.0), Load("top", (0.0, -P0))],
+                 element="P1")
+    new = ContactModel([lower, upper], [PairSpec("lower", ["top"], "upper", ["bottom"], penalty_factor=1.0,
+                                                 penetration_tol=1e-4)])
+    x_new, how = transfer_state(m, new, res.x)
+    assert how == {pr.name: "moved"}
+    npr = new.pairs[0]
+    assert npr.multipliers is not None
+    ok, x, its, _, why = newton(new, x_new, 1.0)
+    assert ok, why
+    assert new.augmentations == 0                              # the carried multipliers hold the constraint
+    lam = npr.point_multipliers(npr.last)
+    N, dN, _ = shape(npr.slave.nn, npr.last.xi)
+    j0 = np.linalg.norm(np.einsum("na,naj->nj", dN, npr.slave.X[npr.last.facet]), axis=1)
+    assert np.abs(lam * (npr.last.wj / npr.last.w) / j0 / P0 - 1.0).max() < 1e-2   # they carry P0

@@ -1,8 +1,9 @@
 """Transfer of the state of a contact model to the model rebuilt after an insertion (contact growth).
 
 :func:`transfer_state` carries the displacements (interpolated onto a new
-mesh), the cohesive history and the friction history (anchors moved by
-nearest point, or reset when the master was remeshed; the dissipation kept)
+mesh), the cohesive history and the friction history with the augmented-Lagrangian
+multipliers (moved by nearest point, or reset when the master was remeshed; the
+dissipation and the contact layer's work kept)
 from the old model to the new one. Used by
 :func:`crackkit.analyses.contact_growth.grow_contact`.
 """
@@ -59,6 +60,11 @@ def transfer_state(old: ContactModel, new: ContactModel, x_old: np.ndarray) -> t
                                  f"(was {op.name!r})")
         new_slave = np_.slave
         np_.slave, np_.history = op.slave, op.history
+        # the augmented-Lagrangian multipliers ride on the history's key grid: moved with it (a fresh
+        # pair has none, and the first Uzawa update after the remesh then jumps from the bare penalty)
+        np_.multipliers = None if op.multipliers is None else op.multipliers.copy()
+        np_._committed_pg = op._committed_pg
+        np_.layer_work = op.layer_work
         if _same_surface(op.master, np_.master):
             # anchors on the unchanged master, moved to the nearest old point (current positions, same side)
             np_.rebuild(new_slave, None, positions=(x_old, x_new))
