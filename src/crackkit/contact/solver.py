@@ -1,5 +1,10 @@
 """Quasi-static stepping of a multi-body contact model: Newton with line search and cut-back.
 
+The Newton is the one of :mod:`crackkit.nonlinear` (:class:`crackkit.nonlinear.Newton`):
+:func:`newton` runs it on the model at the time of the step (``_AtTime``, a
+:class:`~crackkit.nonlinear.NonlinearModel`) with the settings of
+:func:`newton_options`, which turn on the mechanisms described here.
+
 Each step goes from ``t`` to ``t + dt``: the prescribed displacements and the
 loads take their values at the new time, the contact search is redone on every
 Newton iteration (large sliding), and the tangent is the bodies' block matrix
@@ -39,28 +44,26 @@ from typing import Callable
 import numpy as np
 import scipy.sparse as sp
 
-from ..errors import ParameterError, SolverError
-from ..nonlinear import KeptFactorization, Reducer
+from ..errors import ParameterError
+from ..nonlinear import KeptFactorization, Newton, NewtonOptions, Reducer
 from .diagnostics import diagnose
 from .energy import ContactResult, StepRecord, WorkBook, _reactions
 from .model import ContactModel, ContactSetup, PairSpec, _modulus  # noqa: F401 (re-exported)
 from .segment import ContactPair, assemble_pairs  # noqa: F401 (re-exported)
 
-__all__ = ["PairSpec", "ContactSetup", "ContactModel", "StepRecord", "ContactResult", "increment", "newton", "solve"]
+__all__ = ["PairSpec", "ContactSetup", "ContactModel", "StepRecord", "ContactResult", "increment", "newton",
+           "newton_options", "solve"]
 
 
 def _solve_free(model: ContactModel, K: sp.spmatrix, free: np.ndarray, b: np.ndarray, backend: str,
                 symmetric: bool) -> np.ndarray:
-    """Solve the free-DOF block of ``K`` for ``b``, reusing the model's kept factorisation.
+    """Solve the free-DOF block of ``K`` for ``b`` as the Newton does (for ``benchmarks/bench_contact_cost.py``).
 
-    The free-DOF submatrix is gathered by a cached index map while the
-    sparsity pattern of ``K`` and the free set stay the same
-    (:class:`crackkit.nonlinear.Reducer`), and the factorisation is kept on the
-    model between iterations and steps (:class:`crackkit.nonlinear.KeptFactorization`,
-    the one of the Newton of :mod:`crackkit.nonlinear`): PARDISO refactorises on
-    the same pattern without a new ordering and symbolic analysis
-    (:meth:`crackkit.linalg.Factorization.refactor`, which detects a changed
-    pattern -- contact pairs becoming active -- and analyses again).
+    The free-DOF submatrix is gathered by a cached index map
+    (:class:`crackkit.nonlinear.Reducer`) and factorised by the factorisation
+    kept on the model (:class:`crackkit.nonlinear.KeptFactorization`, the one
+    :func:`newton` refactorises): PARDISO refactorises on the same pattern
+    without a new ordering and symbolic analysis.
     """
     cache = model.__dict__.setdefault("_linear_cache", {})
     red = cache.get("reducer")
@@ -73,6 +76,101 @@ def _solve_free(model: ContactModel, K: sp.spmatrix, free: np.ndarray, b: np.nda
     return fac.solve(b)
 
 
+class _AtTime:
+    """The contact model at the time ``t`` of one increment as a :class:`crackkit.nonlinear.NonlinearModel`.
+
+    The residual is the bodies' internal force plus the contact and friction
+    forces (:meth:`ContactModel.residual`, the contact search redone at every
+    evaluation), the tangent their consistent tangent; its symmetry follows the
+    evaluation (``tangent_symmetric``: friction and some cohesive laws make it
+    non-symmetric). The force scales of the convergence test are the
+    assembled element forces (``ref_u``, with the contact forces) and the
+    volume-strain integral of the pressure equations (``ref_p``). The event
+    hooks are the model's (active set and stick/slip, counted on
+    ``model.tracker``), the augmentation hooks those of its augmented-Lagrangian
+    pairs, counted on ``model.augmentations``. ``start_inside`` is the number
+    of contact points inside the master at the first evaluation (for the
+    diagnostics of a failure).
+    """
+
+    def __init__(self, model: ContactModel, t: float) -> None:
+        self.model = model
+        self.t = t
+        self.ndofs = model.mb.ndofs
+        self.secondary_dofs = np.flatnonzero(~model.mb.u_mask)
+        self.start_inside: int | None = None
+        if model.augmented:
+            self.needs_augmentation = model.needs_augmentation
+            self.augment = self._augment
+
+    def residual_and_tangent(self, x: np.ndarray, state: object, *, tangent: bool | str = True):
+        """``(r, K, info)`` of :meth:`ContactModel.residual` at ``x`` (``info`` is the trial)."""
+        r, K, info = self.model.residual(x, self.t, tangent=bool(tangent))
+        if self.start_inside is None:
+            self.start_inside = sum(int(np.count_nonzero(pr.last.inside)) for pr in self.model.pairs
+                                    if pr.last is not None)
+        return r, K, info
+
+    def tangent_symmetric(self, info: dict) -> bool:
+        """Whether the tangent of the evaluation that returned ``info`` is symmetric."""
+        return not info["nonsym"]
+
+    def reference_forces(self, info: dict) -> tuple[float, float]:
+        """``(ref_u, ref_p)`` of the evaluation."""
+        return info["ref_u"], info["ref_p"]
+
+    def freeze_events(self, frozen: bool) -> None:
+        """Hold or release the gap and stick/slip state of the pairs (:meth:`ContactModel.freeze_events`)."""
+        self.model.freeze_events(frozen)
+
+    def events(self, info: object) -> int:
+        """Flips made by the last tangent evaluation."""
+        return self.model.tracker.last
+
+    def _augment(self) -> None:
+        self.model.augment()  # reads model.augmentations (the first update of the increment is plain Uzawa)
+        self.model.augmentations += 1
+
+
+def newton_options(*, max_iter: int = 30, rtol: float = 1e-8, atol: float = 1e-14, backend: str = "auto",
+                   line_search: bool = True, freeze_after: int | None = None, max_thaws: int = 2,
+                   max_augment: int = 12, augment_rtol: float = 1e-5, event_rtol: float | None = 1e-3,
+                   event_after: int = 8, scales: tuple[float, float] = (0.0, 0.0)) -> NewtonOptions:
+    """The settings of :class:`crackkit.nonlinear.Newton` that make it the contact Newton of :func:`newton`.
+
+    Parameters
+    ----------
+    max_iter, rtol, atol, backend, line_search, freeze_after, max_thaws, max_augment, augment_rtol, \
+event_rtol, event_after
+        As in :func:`newton`.
+    scales : tuple of float
+        :meth:`ContactModel.scales` (force ``E' L`` and volume-strain
+        integral ``L^2`` of the bodies): ``1e-12`` of them are the round-off
+        floors of a step that loads nothing (a body moved rigidly before it
+        touches).
+
+    Returns
+    -------
+    NewtonOptions
+        The test ``|r_u| <= max(rtol max(|f_ext|, ref_u), atol + 1e-12 E' L)``
+        (no reactions, no force memory, no energy test), the pressures against
+        ``ref_p``; the ``"backtrack"`` line search (three halvings), the step
+        lengths ``1, 1/2, 1/4, 1/8`` when the iterations cycle (window of three),
+        eight halvings of an update that inverted an element, the ``"iterate"``
+        thaw rule, the event acceptance and the augmentation; no divergence
+        test; the factorisation unchecked (a singular one raises in the solve).
+    """
+    floor_u, floor_p = scales
+    floor_u, floor_p = 1e-12 * floor_u, 1e-12 * floor_p
+    return NewtonOptions(max_iter=max_iter, rtol=rtol, atol=atol + floor_u, atol_secondary=atol + floor_p,
+                         tolerance="max", roundoff=0.0, reaction_scale=False, energy_test=False,
+                         line_search="backtrack" if line_search else "none", ls_max=3, halve_on_error=8,
+                         cycle_window=3, cycle_steps=(1.0, 0.5, 0.25, 0.125), divergence=None, backend=backend,
+                         check_singular=False, reuse_analysis=True, freeze_after=freeze_after, max_thaws=max_thaws,
+                         thaw_rule="iterate", event_rtol=event_rtol, event_after=event_after,
+                         max_augment=max_augment, augment_rtol=augment_rtol)
+
+
 def newton(model: ContactModel, x0: np.ndarray, t: float, *, max_iter: int = 30, rtol: float = 1e-8,
            atol: float = 1e-14, backend: str = "auto", line_search: bool = True,
            guess: np.ndarray | None = None, freeze_after: int | None = None, max_thaws: int = 2,
@@ -80,8 +178,28 @@ def newton(model: ContactModel, x0: np.ndarray, t: float, *, max_iter: int = 30,
            event_after: int = 8):
     """Equilibrium at time ``t`` from ``x0``: ``(ok, x, iterations, residual history, message)``.
 
+    The one Newton of :mod:`crackkit.nonlinear` (:class:`crackkit.nonlinear.Newton`
+    with :func:`newton_options`) on the model at time ``t`` (the prescribed
+    values and loads at ``t``); the factorisation is kept on the model across
+    iterations and increments (:class:`crackkit.nonlinear.KeptFactorization`:
+    PARDISO refactorises on the same pattern, and analyses again when contact
+    pairs becoming active change it).
+
     ``guess`` (a predicted solution) replaces ``x0`` as the starting point of
     the iteration; ``x0`` is what a failure returns.
+
+    Convergence: ``|r_u| <= rtol max(|f_ext|, ref_u)`` or ``<= atol + 1e-12 E' L``
+    (``ref_u``: the assembled element and contact forces, ``E' L``:
+    :meth:`ContactModel.scales`, the round-off floor of a step that loads
+    nothing), and the pressure residual likewise against ``ref_p``.
+
+    Line search: a step that grew the residual is halved (at most three
+    times); when the iterates orbit a kink of the residual (the best residual
+    has not halved over three iterations: a point flipping between stick and
+    slip, or open and closed) every further step takes the first of the
+    lengths 1, 1/2, 1/4, 1/8 that lowers the residual. An update that inverts
+    an element is halved back towards the last admissible state (at most
+    eight times). ``line_search=False`` switches the first two off.
 
     Event control: after ``freeze_after`` iterations, if the contact set still
     switched in the last two, the gap and stick/slip state of the pairs is held
@@ -117,10 +235,27 @@ def newton(model: ContactModel, x0: np.ndarray, t: float, *, max_iter: int = 30,
     model.event_accepted = False
     model.augmentations = 0
     try:
-        return _newton(model, x0, t, max_iter, rtol, atol, backend, line_search, guess, freeze_after, max_thaws,
-                       max_augment, augment_rtol, event_rtol, event_after)
+        opts = newton_options(max_iter=max_iter, rtol=rtol, atol=atol, backend=backend, line_search=line_search,
+                              freeze_after=freeze_after, max_thaws=max_thaws, max_augment=max_augment,
+                              augment_rtol=augment_rtol, event_rtol=event_rtol, event_after=event_after,
+                              scales=model.scales())
+        fixed, vals = model.mb.fixed(t)
+        at = _AtTime(model, t)
+        cache = model.__dict__.setdefault("_linear_cache", {})
+        kept = cache.get("kept")
+        if kept is None:
+            kept = cache["kept"] = KeptFactorization()
+        solver = Newton(at, fixed, vals, f_ext=model.mb.f_ext(t), options=opts, factorization=kept)
+        step = solver.solve(x0, None, 0.0, 1.0, u_start=guess)
     finally:
         model.freeze_events(False)
+    model.event_accepted = step.event_accepted
+    if step.converged:
+        return True, step.u, step.iterations, step.residuals, ""
+    why = step.cause
+    if step.reason == "max-iterations":
+        why = f"no convergence in {max_iter} iterations (residual {step.residuals[-1]:.3g})"
+    return _failed(model, x0, step.u, step.iterations, step.residuals, why, at.start_inside)
 
 
 def _failed(model: ContactModel, x0: np.ndarray, x: np.ndarray, it: int, hist: list, why: str,
@@ -131,117 +266,6 @@ def _failed(model: ContactModel, x0: np.ndarray, x: np.ndarray, it: int, hist: l
     except Exception:  # the diagnostics must never hide the failure itself
         diag = ""
     return False, x0, it, hist, f"{why} [{diag}]" if diag else why
-
-
-def _newton(model, x0, t, max_iter, rtol, atol, backend, line_search, guess, freeze_after, max_thaws,
-            max_augment, augment_rtol, event_rtol, event_after):
-    mb = model.mb
-    fixed, vals = mb.fixed(t)
-    free = np.setdiff1d(np.arange(mb.ndofs), fixed)
-    is_u = mb.u_mask[free]
-    x = (x0 if guess is None else guess).copy()
-    x[fixed] = vals
-    f = mb.f_ext(t)
-    fn = float(np.linalg.norm(f[free]))
-    # round-off floors for steps that load nothing (a body moved rigidly before it touches):
-    # 1e-12 of the force E' L and of the volume-strain integral L^2 of the bodies
-    floor_u, floor_p = model.scales()
-    floor_u, floor_p = 1e-12 * floor_u, 1e-12 * floor_p
-    hist: list[float] = []
-    prev = None
-    x_prev = None
-    dx = None
-    back = 0
-    it = 0
-    frozen, thaws, start_inside = False, 0, None
-    augmented = model.augmented
-    start, h0 = 0, 0  # the iteration and the residual history index at which the present multipliers were set
-    while it - start <= max_iter:
-        try:
-            r, K, info = model.residual(x, t, tangent=True)
-        except (SolverError, FloatingPointError) as exc:
-            if prev is not None and x_prev is not None and back < 8:
-                # the update inverted an element: halve it (the state it came from was admissible)
-                back += 1
-                x[free] = x_prev[free] + 0.5**back * dx
-                continue
-            return _failed(model, x0, x, it, hist, str(exc), start_inside)
-        if start_inside is None:
-            start_inside = sum(int(np.count_nonzero(pr.last.inside)) for pr in model.pairs if pr.last is not None)
-        r = r - f
-        rf = r[free]
-        if not np.all(np.isfinite(rf)):
-            return _failed(model, x0, x, it, hist, "non-finite residual", start_inside)
-        ru = float(np.linalg.norm(rf[is_u]))
-        rp = float(np.linalg.norm(rf[~is_u])) if (~is_u).any() else 0.0
-        res = float(np.hypot(ru, rp))
-        if line_search and prev is not None and res > prev and back < 3:
-            back += 1
-            x[free] = x_prev[free] + 0.5**back * dx
-            continue
-        back = 0
-        hist.append(res)
-        ref = max(fn, info["ref_u"], 1e-300)
-        ok_u = ru <= rtol * ref or ru <= atol + floor_u
-        hh = hist[h0:]
-        if (not ok_u and event_rtol is not None and it - start >= event_after and ru <= event_rtol * ref
-                and len(hh) >= 6 and min(hh[-3:]) > 0.5 * min(hh[:-3])):
-            # stalled on contact events (points flipping, or switching master facet at a vertex): accept
-            ok_u = model.event_accepted = True
-        ok_p = rp <= max(rtol * info["ref_p"], atol + floor_p) if (~is_u).any() else True
-        if (augmented and model.augmentations < max_augment and it > start
-                and (ru <= augment_rtol * ref or (ok_u and ok_p)) and model.needs_augmentation()):
-            # nearly in equilibrium at these multipliers, but too deep: Uzawa update, iterate on
-            model.augment()
-            model.augmentations += 1
-            start, h0, prev = it, len(hist), None
-            continue
-        if it > 0 and ok_u and ok_p:
-            if frozen and thaws < max_thaws:
-                # converged with the contact set held: release it and test the same state again
-                model.freeze_events(False)
-                frozen, thaws, prev = False, thaws + 1, None
-                continue
-            return True, x, it, hist, ""
-        if it - start == max_iter:
-            break
-        if (freeze_after is not None and not frozen and it >= freeze_after and thaws < max_thaws
-                and any(model.tracker.per_evaluation[-2:])):
-            model.freeze_events(True)  # from the state just evaluated
-            frozen = True
-        try:
-            dx = _solve_free(model, K, free, -rf, backend, not info["nonsym"])
-        except SolverError as exc:
-            return _failed(model, x0, x, it, hist, str(exc), start_inside)
-        if not np.all(np.isfinite(dx)):
-            return _failed(model, x0, x, it, hist, "non-finite update", start_inside)
-        prev = res
-        x_prev = x.copy()
-        hh = hist[h0:]
-        cycling = line_search and len(hh) >= 6 and min(hh[-3:]) > 0.5 * min(hh[:-3])
-        if cycling:
-            # stick/slip or open/closed flips make Newton orbit a kink of the residual:
-            # take the first step length (1, 1/2, 1/4, 1/8) that lowers the residual, else the best
-            best = (np.inf, 1.0)
-            for alpha in (1.0, 0.5, 0.25, 0.125):
-                xt = x_prev.copy()
-                xt[free] += alpha * dx
-                try:
-                    rt = model.residual(xt, t, tangent=False)[0] - f
-                except (SolverError, FloatingPointError):
-                    continue
-                nt = float(np.linalg.norm(rt[free]))
-                if nt < best[0]:
-                    best = (nt, alpha)
-                if nt < res:
-                    break
-            x[free] += best[1] * dx
-            prev = np.inf  # the chosen step is not backtracked again
-        else:
-            x[free] += dx
-        it += 1
-    return _failed(model, x0, x, it, hist, f"no convergence in {max_iter} iterations (residual {hist[-1]:.3g})",
-                   start_inside)
 
 
 #: iterations after which the event-controlled retry of :func:`increment` holds the contact set
@@ -263,7 +287,8 @@ def increment(model: ContactModel, x: np.ndarray, t: float, snap, *, guess: np.n
     (chattering active set or stick/slip states) and event control was off,
     once more from ``x`` with the contact set held after
     :data:`FREEZE_RETRY` iterations (the severe-discontinuity iterations of
-    the major codes), before the caller cuts the increment back. Returns ``newton``'s tuple, the iterations of every attempt summed.
+    the major codes), before the caller cuts the increment back. Returns ``newton``'s tuple, the
+    iterations of every attempt summed.
     """
     max_iter = newton_options.pop("max_iter", 30)
     tries = [(guess, freeze_after, max_iter if guess_iter is None else min(guess_iter, max_iter))] \

@@ -12,7 +12,7 @@ import numpy as np
 
 from .options import NewtonOptions
 
-__all__ = ["line_search"]
+__all__ = ["line_search", "step_lengths"]
 
 Evaluate = Callable[[float], tuple[Any, Any]]
 Outcome = tuple[float, Any, Any, bool, str]
@@ -145,3 +145,39 @@ def _backtrack_nonfinite(evaluate: Evaluate, o: NewtonOptions) -> Outcome:
             return eta, rr, tr, True, ""
         eta *= 0.5
     return 0.0, None, None, False, "non-finite residual along the whole Newton direction"
+
+
+def step_lengths(evaluate: Evaluate, free: np.ndarray, steps: tuple, rn: float) -> float:
+    """The cycling fallback by step lengths (``NewtonOptions.cycle_steps``).
+
+    Parameters
+    ----------
+    evaluate : callable
+        ``evaluate(eta) -> (r, trial)``, ``(None, None)`` on failure.
+    free : ndarray of int
+        The free DOFs.
+    steps : tuple of float
+        The step lengths, in the order they are tried (e.g. ``(1, 0.5, 0.25, 0.125)``).
+    rn : float
+        ``|r_f(u)|``, the residual norm to lower.
+
+    Returns
+    -------
+    float
+        The first step length whose residual norm is below ``rn``, else the
+        one with the smallest residual norm (the first one if none could be
+        evaluated): a point flipping between two branches (stick and slip,
+        open and closed) makes the Newton orbit a kink of the residual, which
+        a shorter step breaks.
+    """
+    best = (np.inf, float(steps[0]))
+    for alpha in steps:
+        rr, _ = evaluate(alpha)
+        if rr is None:
+            continue
+        nt = float(np.linalg.norm(rr[free]))
+        if nt < best[0]:
+            best = (nt, alpha)
+        if nt < rn:
+            break
+    return best[1]

@@ -31,6 +31,23 @@ the increment; otherwise the residual line search takes over. With
 frozen after that many iterations (event control, see
 :class:`~crackkit.nonlinear.options.NewtonOptions`).
 
+Further mechanisms, off by default (:class:`~crackkit.nonlinear.options.NewtonOptions`):
+the ``"backtrack"`` line search (the full step, halved after its evaluation
+while it grew the residual); ``cycle_steps``, step lengths tried whenever the
+iterations cycle (instead of the sticky secant/residual fallback); the
+halving of an update whose evaluation raised (``halve_on_error``: an
+inverted element) back towards the last admissible iterate; the acceptance
+of a state stalled on events below ``event_rtol`` of the force scale after
+``event_after`` iterations; the ``"iterate"`` thaw rule; an
+augmented-Lagrangian outer loop through the optional ``needs_augmentation()``
+/ ``augment()`` hooks, with a fresh budget of ``max_iter`` iterations per
+update; the ``"max"`` tolerance rule with its own round-off floors, and a
+force scale without the reactions. The contact Newton,
+:func:`crackkit.contact.solver.newton`, is this one with them on.
+
+The iteration evaluates first and then tests: ``it`` counts the corrections
+solved; a state is accepted only after at least one.
+
 It never commits anything: it returns the trial ``(u, state)``. Failures say
 why: ``max-iterations``, ``divergence``, ``singular-matrix``, ``line-search``,
 ``non-finite``. The free-DOF reduction is cached for the sparsity pattern and
@@ -50,8 +67,8 @@ from ..errors import ParameterError, SolverError
 from ..linalg import Factorization
 from ..validate import integer
 from .factor import KeptFactorization, Reducer
-from .linesearch import line_search
-from .options import ROUNDOFF, NewtonOptions, StepResult
+from .linesearch import line_search, step_lengths
+from .options import NewtonOptions, StepResult
 from .protocol import Increment, accepts
 
 __all__ = ["Newton"]
@@ -71,12 +88,16 @@ class Newton:
     f_ext : array_like, optional
         Dead load at load parameter 1 (scaled by ``lam``).
     options : NewtonOptions, optional
+    factorization : KeptFactorization, optional
+        The kept factorisation to refactorise (e.g. one kept by the model
+        across the Newtons of its increments); default a new one.
     **kwargs
         Instead of ``options``: its fields.
     """
 
     def __init__(self, model: Any, fixed_dofs: Any = (), fixed_values: Any = None, f_ext: Any = None,
-                 options: NewtonOptions | None = None, **kwargs: Any) -> None:
+                 options: NewtonOptions | None = None, factorization: KeptFactorization | None = None,
+                 **kwargs: Any) -> None:
         self.model = model
         if options is not None and kwargs:
             raise ParameterError("options", "both", "either options or keyword settings")
@@ -111,11 +132,14 @@ class Newton:
         self._refs = getattr(model, "reference_forces", None)
         self._freeze = getattr(model, "freeze_events", None)
         self._events = getattr(model, "events", None)
+        self._needs_augmentation = getattr(model, "needs_augmentation", None)
+        self._augment = getattr(model, "augment", None)
+        self._symmetric_of = getattr(model, "tangent_symmetric", None)
         self._previous: tuple[float, np.ndarray] | None = None  # (dlam, du) of the last converged increment
         #: largest force scale of the accepted increments (keeps the tolerance meaningful when the
         #: reactions fall to zero, e.g. once a specimen is broken)
         self.force_memory = 0.0
-        self._kept = KeptFactorization(self.options.reuse_analysis)
+        self._kept = KeptFactorization(self.options.reuse_analysis) if factorization is None else factorization
         #: ``factorizations`` = ``analyses`` (full: ordering, symbolic and numerical) + ``refactorizations``
         #: (numerical only, reusing the analysis of the same sparsity pattern)
         self.stats = {"assemblies": 0, "residuals": 0, "factorizations": 0, "analyses": 0,
@@ -135,14 +159,19 @@ class Newton:
             raise ParameterError("residual", r.shape, f"a vector of shape ({self.ndofs},)")
         return r, K, trial
 
-    def _factor(self, K: Any) -> Factorization:
-        """The factorised free-DOF tangent; refactorises the kept one when ``reuse_analysis``."""
+    def _factor(self, K: Any, trial: Any = None) -> Factorization:
+        """The factorised free-DOF tangent; refactorises the kept one when ``reuse_analysis``.
+
+        ``trial`` is the trial history of the evaluation that returned ``K``
+        (for the model's ``tangent_symmetric`` hook).
+        """
         o = self.options
         Kff = self._reducer.reduce(K)
         self._kept.reuse = o.reuse_analysis
         before = dict(self._kept.stats)
+        symmetric = self.symmetric if self._symmetric_of is None else bool(self._symmetric_of(trial))
         try:
-            return self._kept.factor(Kff, backend=o.backend, symmetric=self.symmetric, check=o.check_singular)
+            return self._kept.factor(Kff, backend=o.backend, symmetric=symmetric, check=o.check_singular)
         finally:
             for k, v in self._kept.stats.items():
                 self.stats[k] += v - before[k]
@@ -240,7 +269,7 @@ class Newton:
         fnorm = float(np.linalg.norm(f[free][self._first]))
 
         def scale_of(r: np.ndarray, trial: Any) -> tuple[float, float]:
-            react = float(np.linalg.norm(r[self.fixed])) if self.fixed.size else 0.0
+            react = float(np.linalg.norm(r[self.fixed])) if o.reaction_scale and self.fixed.size else 0.0
             ref_p, ref_s = self._reference(trial)
             return max(fnorm, react, o.force_scale, self.force_memory, ref_p), ref_s
 
@@ -249,24 +278,6 @@ class Newton:
             if self._events is not None:
                 res.events.append(int(self._events(trial)))
             return r_int, K, trial
-
-        try:
-            r_int, K, trial = evaluate_at(u, True)
-        except (SolverError, FloatingPointError) as exc:
-            return self._fail(res, "non-finite", f"the model could not be evaluated at the start: {exc}")
-        r = r_int - f
-        if not np.all(np.isfinite(r)):
-            return self._fail(res, "non-finite", "non-finite residual at the start of the increment")
-        rn, rn1, rn2 = self._norms(r)
-        res.residuals.append(rn)
-        F, F2 = scale_of(r, trial)
-        r0 = max(rn, F)
-        r0_first = rn1
-        res.force_scale = F
-        e_ref = None
-        mode: bool | str = True
-        cycle_start = 0
-        frozen_at = None                      # the iteration at which switching was frozen
 
         def evaluate(eta: float, u: np.ndarray, du: np.ndarray, mode: bool | str) -> tuple:
             trial_u = u.copy()
@@ -280,113 +291,174 @@ class Newton:
                 return None, None
             return rr, tr
 
-        for it in range(1, o.max_iter + 1):
-            # event control: freeze switching after freeze_after iterations while it still switches
-            if (o.freeze_after is not None and self._freeze is not None and frozen_at is None
-                    and it > o.freeze_after and res.thaws <= o.max_thaws
-                    and (self._events is None or any(res.events[-2:]))):
-                self._set_frozen(True)
-                frozen_at = it
-            try:
-                fac = self._factor(K)
-                du = fac.solve(-r[free])
-            except SolverError as exc:
-                return self._fail(res, "singular-matrix", f"iteration {it}: the tangent is singular: {exc}", it - 1)
-            if not np.all(np.isfinite(du)):
-                return self._fail(res, "non-finite", f"iteration {it}: non-finite Newton correction", it - 1)
-            s0 = float(du @ r[free])
-            if e_ref is None:
-                e_ref = abs(s0)
-            # cycling (no halving of the best residual in two iterations, e.g. a point switching
-            # between loading and unloading): the residual line search then breaks the cycle
-            hist = res.residuals
-            cycling = (o.line_search != "none" and len(hist) >= 4 and min(hist[-2:]) > 0.5 * min(hist[:-2]))
-            kind = o.line_search
-            if cycling and not res.cycling:
-                res.cycling = True
-                cycle_start = it
-                if self._secant:  # switch to the model's secant tangent: SPD, no branch switching
-                    mode = "secant"
-                    r_int, K, trial = evaluate_at(u, mode)
-                    try:
-                        fac = self._factor(K)
-                        du = fac.solve(-r[free])
-                    except SolverError as exc:
-                        return self._fail(res, "singular-matrix", f"iteration {it}: the secant tangent "
-                                          f"is singular: {exc}", it - 1)
-                    s0 = float(du @ r[free])
-            if res.cycling and o.cycle_iterations is not None and it - cycle_start > o.cycle_iterations:
-                return self._fail(res, "max-iterations", f"no convergence: the iterations cycle (between "
-                                  f"branches of the model) and {o.cycle_iterations} more with the fallback "
-                                  f"did not converge (residual {rn:.3g})", it - 1)
-            if res.cycling and not self._secant:
-                kind = "residual"
-            eta, _, _, ok, why = line_search(kind, lambda e: evaluate(e, u, du, mode), du, free, s0, rn, o)
-            if not ok:
-                if rn <= o.rtol * res.force_scale + o.atol:  # round-off regime: no decrease possible
-                    eta, ok = 1.0, True
-                else:
-                    return self._fail(res, why or "line-search",
-                                      f"iteration {it}: {why or 'the line search found no acceptable step'} "
-                                      f"(residual {rn:.3g})", it)
-            res.line_search_steps.append(eta)
-            u[free] += eta * du
+        it = start = h0 = 0                   # solves done; the iteration and residual index of the last augment
+        first = True
+        #: the residual the last update started from: None (nothing to undo: the start, an augment, a
+        #: release), inf (an update not backtracked) or its value ("backtrack")
+        prev: float | None = None
+        u_prev = du = fac = e_ref = None
+        r0 = r0_first = 0.0
+        back = 0                              # halvings of the present update
+        mode: bool | str = True
+        cycle_start = 0
+        frozen_at = None                      # the iteration at which switching was frozen
+        augmenting = self._augment is not None and self._needs_augmentation is not None
+        while True:
             try:
                 r_int, K, trial = evaluate_at(u, mode)
             except (SolverError, FloatingPointError) as exc:
-                return self._fail(res, "non-finite", f"iteration {it}: the model failed: {exc}", it)
+                if prev is not None and u_prev is not None and back < o.halve_on_error:
+                    back += 1  # the update left the model's domain (an inverted element): halve it
+                    u[free] = u_prev[free] + 0.5**back * du
+                    continue
+                if first:
+                    return self._fail(res, "non-finite", f"the model could not be evaluated at the start: {exc}",
+                                      0, str(exc))
+                return self._fail(res, "non-finite", f"iteration {it}: the model failed: {exc}", it, str(exc))
             r = r_int - f
             if not np.all(np.isfinite(r)):
-                return self._fail(res, "non-finite", f"iteration {it}: non-finite residual", it)
+                return self._fail(res, "non-finite", "non-finite residual at the start of the increment" if first
+                                  else f"iteration {it}: non-finite residual", it, "non-finite residual")
             rn, rn1, rn2 = self._norms(r)
+            if prev is not None and rn > prev and back < o.ls_max:
+                back += 1  # "backtrack": the full step grew the residual
+                u[free] = u_prev[free] + 0.5**back * du
+                continue
+            back = 0
             res.residuals.append(rn)
             F, F2 = scale_of(r, trial)
             res.force_scale = F
-            ok_r = (rn1 <= o.rtol * F + o.atol + ROUNDOFF * r0_first
-                    and rn2 <= o.rtol * F2 + o.atol)
-            ok_e = not o.energy_test
-            if ok_r and o.energy_test:
-                # energy norm of the remaining correction, r K^-1 r, with the last factorisation
-                energy = abs(float(fac.solve(r[free]) @ r[free])) if rn > 0 else 0.0
-                res.energies.append(energy)
-                # relative to the first correction, or to the work scale |u . r_int| (tiny increments)
-                ok_e = energy <= o.etol * max(e_ref, abs(float(u @ r_int)), 1e-300)
-            if ok_r and ok_e and frozen_at is not None:
-                # converged with the switches frozen: release them and check the state found
-                self._set_frozen(False)
-                frozen_at = None
-                res.thaws += 1
-                r_t, K_t, trial_t = evaluate_at(u, mode)
-                rt = r_t - f
-                _, t1, t2 = self._norms(rt)
-                Ft, Ft2 = scale_of(rt, trial_t)
-                if t1 <= o.rtol * Ft + o.atol + ROUNDOFF * r0_first and t2 <= o.rtol * Ft2 + o.atol:
-                    r_int, K, trial, r = r_t, K_t, trial_t, rt
-                elif res.thaws <= o.max_thaws and it < o.max_iter:
-                    r_int, K, trial, r = r_t, K_t, trial_t, rt  # the released set moved: iterate on
-                    rn, rn1, rn2 = self._norms(r)
-                    res.residuals.append(rn)
+            if first:
+                r0, r0_first, first = max(rn, F), rn1, False
+            iterate_on = False
+            if it > 0:
+                ok1 = o.primary_ok(rn1, F, r0_first)
+                if (not ok1 and o.event_rtol is not None and it - start >= o.event_after
+                        and rn1 <= o.event_rtol * F and o.cycles(res.residuals[h0:])):
+                    ok1 = res.event_accepted = True  # stalled on events within their tolerance: accept
+                ok_r = ok1 and o.secondary_ok(rn2, F2)
+                if (augmenting and res.augmentations < o.max_augment and it > start
+                        and (rn1 <= o.augment_rtol * F or ok_r) and self._needs_augmentation()):
+                    # nearly in equilibrium at these multipliers, but the model wants an update: iterate on
+                    self._augment()
+                    res.augmentations += 1
+                    start, h0, prev = it, len(res.residuals), None
                     continue
-                else:
-                    res.frozen = True  # the frozen equilibrium (the switches chatter within the tolerance)
-            if ok_r and ok_e:
-                res.converged = True
-                res.iterations = it
-                res.u = u
-                res.state = trial
-                res.reactions = (r[self.fixed]).copy()
-                return res
-            if rn > o.divergence * max(r0, F) or not math.isfinite(rn):
-                return self._fail(res, "divergence", f"iteration {it}: the residual grew to {rn:.3g} "
-                                  f"(from {r0:.3g})", it)
-        return self._fail(res, "max-iterations", f"no convergence in {o.max_iter} iterations (residual "
-                          f"{rn:.3g}, force scale {res.force_scale:.3g}, tolerance "
-                          f"{o.rtol * res.force_scale + o.atol:.3g})", o.max_iter)
+                ok_e = not o.energy_test
+                if ok_r and o.energy_test:
+                    # energy norm of the remaining correction, r K^-1 r, with the last factorisation
+                    energy = abs(float(fac.solve(r[free]) @ r[free])) if rn > 0 else 0.0
+                    res.energies.append(energy)
+                    # relative to the first correction, or to the work scale |u . r_int| (tiny increments)
+                    ok_e = energy <= o.etol * max(e_ref, abs(float(u @ r_int)), 1e-300)
+                if ok_r and ok_e and frozen_at is not None:
+                    # converged with the switches frozen: release them and check the state found
+                    self._set_frozen(False)
+                    frozen_at = None
+                    res.thaws += 1
+                    if o.thaw_rule == "iterate":  # evaluated again as any iterate
+                        prev = None
+                        continue
+                    r_t, K_t, trial_t = evaluate_at(u, mode)
+                    rt = r_t - f
+                    _, t1, t2 = self._norms(rt)
+                    Ft, Ft2 = scale_of(rt, trial_t)
+                    if o.primary_ok(t1, Ft, r0_first) and o.secondary_ok(t2, Ft2):
+                        r_int, K, trial, r = r_t, K_t, trial_t, rt
+                    elif res.thaws <= o.max_thaws and it < o.max_iter:
+                        r_int, K, trial, r = r_t, K_t, trial_t, rt  # the released set moved: iterate on
+                        rn, rn1, rn2 = self._norms(r)
+                        res.residuals.append(rn)
+                        iterate_on = True
+                    else:
+                        res.frozen = True  # the frozen equilibrium (the switches chatter within the tolerance)
+                if ok_r and ok_e and not iterate_on:
+                    res.converged = True
+                    res.iterations = it
+                    res.u = u
+                    res.state = trial
+                    res.reactions = (r[self.fixed]).copy()
+                    return res
+                if not iterate_on and o.divergence is not None and (rn > o.divergence * max(r0, F)
+                                                                    or not math.isfinite(rn)):
+                    return self._fail(res, "divergence", f"iteration {it}: the residual grew to {rn:.3g} "
+                                      f"(from {r0:.3g})", it)
+            if it - start >= o.max_iter:
+                return self._fail(res, "max-iterations", f"no convergence in {o.max_iter} iterations (residual "
+                                  f"{rn:.3g}, force scale {res.force_scale:.3g}, tolerance "
+                                  f"{o.rtol * res.force_scale + o.atol:.3g})", it)
+            # event control: freeze switching after freeze_after iterations while it still switches
+            thaws_left = res.thaws < o.max_thaws if o.thaw_rule == "iterate" else res.thaws <= o.max_thaws
+            if (o.freeze_after is not None and self._freeze is not None and frozen_at is None
+                    and it >= o.freeze_after and thaws_left and (self._events is None or any(res.events[-2:]))):
+                self._set_frozen(True)  # from the state just evaluated
+                frozen_at = it + 1
+            try:
+                fac = self._factor(K, trial)
+                du = fac.solve(-r[free])
+            except SolverError as exc:
+                return self._fail(res, "singular-matrix", f"iteration {it + 1}: the tangent is singular: {exc}",
+                                  it, str(exc))
+            if not np.all(np.isfinite(du)):
+                return self._fail(res, "non-finite", f"iteration {it + 1}: non-finite Newton correction", it,
+                                  "non-finite update")
+            s0 = float(du @ r[free])
+            if e_ref is None:
+                e_ref = abs(s0)
+            kind = o.line_search
+            hist = res.residuals[h0:]
+            cycling = kind != "none" and o.cycles(hist)
+            eta = None
+            if o.cycle_steps is not None:
+                if cycling:  # tested afresh at every iteration: the first step length that lowers the residual
+                    eta = step_lengths(lambda e: evaluate(e, u, du, mode), free, o.cycle_steps, rn)
+            else:
+                # cycling (no halving of the best residual in cycle_window iterations, e.g. a point
+                # switching between loading and unloading): the fallback takes over for the increment
+                if cycling and not res.cycling:
+                    res.cycling = True
+                    cycle_start = it
+                    if self._secant:  # switch to the model's secant tangent: SPD, no branch switching
+                        mode = "secant"
+                        r_int, K, trial = evaluate_at(u, mode)
+                        try:
+                            fac = self._factor(K, trial)
+                            du = fac.solve(-r[free])
+                        except SolverError as exc:
+                            return self._fail(res, "singular-matrix", f"iteration {it + 1}: the secant tangent "
+                                              f"is singular: {exc}", it, str(exc))
+                        s0 = float(du @ r[free])
+                if res.cycling and o.cycle_iterations is not None and it - cycle_start > o.cycle_iterations:
+                    return self._fail(res, "max-iterations", f"no convergence: the iterations cycle (between "
+                                      f"branches of the model) and {o.cycle_iterations} more with the fallback "
+                                      f"did not converge (residual {rn:.3g})", it)
+                if res.cycling and not self._secant:
+                    kind = "residual"
+            if eta is not None:
+                prev = math.inf  # the chosen step length is not backtracked
+            elif kind == "backtrack":
+                eta, prev = 1.0, rn  # the full step, halved after its evaluation if the residual grew
+            else:
+                eta, _, _, ok, why = line_search(kind, lambda e: evaluate(e, u, du, mode), du, free, s0, rn, o)
+                if not ok:
+                    if rn <= o.rtol * res.force_scale + o.atol:  # round-off regime: no decrease possible
+                        eta, ok = 1.0, True
+                    else:
+                        return self._fail(res, why or "line-search",
+                                          f"iteration {it + 1}: {why or 'the line search found no acceptable step'} "
+                                          f"(residual {rn:.3g})", it + 1)
+                prev = math.inf
+            res.line_search_steps.append(eta)
+            if o.halve_on_error or kind == "backtrack":
+                u_prev = u.copy()
+            u[free] += eta * du
+            it += 1
 
-    def _fail(self, res: StepResult, reason: str, message: str, iterations: int = 0) -> StepResult:
+    def _fail(self, res: StepResult, reason: str, message: str, iterations: int = 0, cause: str = "") -> StepResult:
         res.converged = False
         res.reason = reason
         res.message = message
+        res.cause = cause
         res.iterations = iterations
         res.state = None
         return res

@@ -10,7 +10,7 @@ from ..errors import ParameterError, SolverError
 from ..validate import choice, integer, number
 
 __all__ = ["NewtonOptions", "StepResult", "RunResult", "NonlinearSolverError", "FAILURE_REASONS",
-           "LINE_SEARCHES", "ROUNDOFF"]
+           "LINE_SEARCHES", "ROUNDOFF", "TOLERANCES", "THAW_RULES"]
 
 #: Why an increment or a run can fail.
 FAILURE_REASONS = ("max-iterations", "divergence", "singular-matrix", "line-search", "non-finite",
@@ -21,7 +21,13 @@ FAILURE_REASONS = ("max-iterations", "divergence", "singular-matrix", "line-sear
 ROUNDOFF = 1e-12
 
 #: Accepted line searches.
-LINE_SEARCHES = ("energy", "residual", "none")
+LINE_SEARCHES = ("energy", "residual", "backtrack", "none")
+
+#: Accepted combinations of the relative and the absolute residual tolerance.
+TOLERANCES = ("sum", "max")
+
+#: Accepted treatments of a released (thawed) set that fails the test (see ``NewtonOptions.thaw_rule``).
+THAW_RULES = ("accept", "iterate")
 
 
 class NonlinearSolverError(SolverError):
@@ -56,22 +62,28 @@ class NewtonOptions:
         Absolute residual floor (force units).
     force_scale : float
         Lower bound of the force scale (useful at the start of loading).
-    line_search : {"energy", "residual", "none"}
+    line_search : {"energy", "residual", "backtrack", "none"}
         ``"energy"``: find a zero of ``s(eta) = du . r(u + eta du)`` (Crisfield),
         accepted once ``|s(eta)| <= ls_tol |s(0)|``; ``"residual"``:
         backtracking on ``||r_f||^2`` with an Armijo condition and quadratic
-        interpolation.
+        interpolation; ``"backtrack"``: the full step is taken and evaluated
+        with its tangent, and while its residual norm is larger than that of
+        the iterate it came from the correction is halved (``u_prev + du / 2^k``,
+        each trial evaluated with its tangent, the last one kept), at most
+        ``ls_max`` times (a count shared with ``halve_on_error``): no extra
+        residual evaluation when the full step is good (contact, where
+        active-set flips make a step grow the residual now and then).
     ls_max : int
-        Residual evaluations per line search.
+        Residual evaluations per line search (``"backtrack"``: halvings).
     ls_tol : float
         Energy line search: acceptance ratio ``|s(eta)| / |s(0)|``.
     ls_min : float
         Smallest step length the line search may take.
     ls_max_step : float
         Largest step length (energy line search extrapolation).
-    divergence : float
+    divergence : float, optional
         The increment diverges when the residual exceeds this factor times
-        the larger of its initial value and the force scale.
+        the larger of its initial value and the force scale (None: never).
     backend : str
         Linear solver back-end (see :func:`crackkit.linalg.factorize`).
     check_singular : bool
@@ -133,6 +145,67 @@ class NewtonOptions:
     end_snap : float, optional
         A target closer than this to the end of the run is replaced by the end
         (default ``0.25 * min_increment``).
+    tolerance : {"sum", "max"}
+        How the residual test combines its parts: ``"sum"`` (default),
+        ``|r| <= rtol F + atol + roundoff |r_0|``; ``"max"``,
+        ``|r| <= max(rtol F, atol)`` (``atol`` then a round-off floor of its
+        own, e.g. ``1e-12`` of the model's force scale for a step that loads
+        nothing).
+    roundoff : float
+        The ``"sum"`` test passes below this fraction of the increment's
+        initial residual (default :data:`ROUNDOFF`).
+    atol_secondary : float, optional
+        ``atol`` of the secondary DOFs (``secondary_dofs``: pressures); default ``atol``.
+    reaction_scale : bool
+        The force scale includes the norm of the reactions at the prescribed
+        DOFs (default True; False: the dead load, ``force_scale`` and the
+        model's ``reference_forces`` only).
+    cycle_window : int
+        Iterations of the cycling test: the iterations cycle when the best
+        residual of the last ``cycle_window`` has not halved the best before
+        them (at least ``2 cycle_window`` residuals). Default 2.
+    cycle_steps : tuple of float, optional
+        Cycling fallback by step lengths instead of the secant tangent or the
+        residual line search: on every iteration at which the iterations cycle
+        (tested afresh each time), the first of these step lengths (e.g.
+        ``(1, 0.5, 0.25, 0.125)``) whose residual norm is below the present
+        one is taken, else the one with the smallest residual; the step taken
+        is not backtracked. Default None (the sticky fallback: secant tangent
+        or residual line search for the rest of the increment).
+    halve_on_error : int
+        An evaluation after an update that raises
+        (:class:`~crackkit.errors.SolverError`, ``FloatingPointError``: an
+        inverted element) halves the update back towards the last admissible
+        iterate (``u_prev + du / 2^k``), at most this many times per update
+        (a count shared with the ``"backtrack"`` halvings). Default 0: the
+        increment fails.
+    thaw_rule : {"accept", "iterate"}
+        Event control (``freeze_after``). ``"accept"`` (default): the set may
+        be frozen while at most ``max_thaws`` releases were made; a released
+        state that fails the test is iterated on while releases remain, after
+        that the frozen equilibrium is accepted. ``"iterate"``: at most
+        ``max_thaws`` freezes; a frozen state that converges is released and
+        evaluated again as any iterate (the iteration goes on from it if it
+        fails), the frozen equilibrium is never accepted as such.
+    event_rtol : float, optional
+        Acceptance of a state stalled on events: after ``event_after``
+        iterations (since the last ``augment``), a state at which the
+        iterations cycle (see ``cycle_window``) and whose primary residual is
+        below ``event_rtol`` times the force scale passes the primary test
+        (``StepResult.event_accepted``). Default None: off.
+    event_after : int
+        See ``event_rtol``.
+    max_augment : int
+        Models with the ``needs_augmentation`` / ``augment`` hooks (augmented
+        Lagrangian, see :mod:`crackkit.nonlinear.protocol`): at most this many
+        multiplier updates per increment. Once an iterate is nearly in
+        equilibrium (primary residual below ``augment_rtol`` of the force
+        scale, or converged) and the model asks for it, ``augment()`` is
+        called, the same state is evaluated again and the iteration goes on
+        with a fresh budget of ``max_iter`` iterations (the iterations since
+        the update: the cycling and event tests count from it too).
+    augment_rtol : float
+        See ``max_augment``.
     """
 
     max_iter: int = 25
@@ -145,7 +218,7 @@ class NewtonOptions:
     ls_tol: float = 0.5
     ls_min: float = 1e-3
     ls_max_step: float = 2.0
-    divergence: float = 1e8
+    divergence: float | None = 1e8
     backend: str = "auto"
     check_singular: bool = True
     reuse_analysis: bool = True
@@ -165,6 +238,18 @@ class NewtonOptions:
     max_thaws: int = 2
     easy_streak: int = 1
     end_snap: float | None = None
+    tolerance: str = "sum"
+    roundoff: float = ROUNDOFF
+    atol_secondary: float | None = None
+    reaction_scale: bool = True
+    cycle_window: int = 2
+    cycle_steps: tuple | None = None
+    halve_on_error: int = 0
+    thaw_rule: str = "accept"
+    event_rtol: float | None = None
+    event_after: int = 8
+    max_augment: int = 12
+    augment_rtol: float = 1e-5
 
     def __post_init__(self) -> None:
         self.max_iter = integer("max_iter", self.max_iter, ge=1)
@@ -177,7 +262,8 @@ class NewtonOptions:
         self.ls_tol = number("ls_tol", self.ls_tol, gt=0.0, lt=1.0)
         self.ls_min = number("ls_min", self.ls_min, gt=0.0, lt=1.0)
         self.ls_max_step = number("ls_max_step", self.ls_max_step, ge=1.0)
-        self.divergence = number("divergence", self.divergence, gt=1.0)
+        if self.divergence is not None:
+            self.divergence = number("divergence", self.divergence, gt=1.0)
         self.reuse_analysis = bool(self.reuse_analysis)
         self.initial_increment = number("initial_increment", self.initial_increment, gt=0.0)
         self.min_increment = number("min_increment", self.min_increment, gt=0.0)
@@ -202,6 +288,45 @@ class NewtonOptions:
         self.easy_streak = integer("easy_streak", self.easy_streak, ge=1)
         if self.end_snap is not None:
             self.end_snap = number("end_snap", self.end_snap, ge=0.0)
+        self.tolerance = choice("tolerance", self.tolerance, TOLERANCES)
+        self.roundoff = number("roundoff", self.roundoff, ge=0.0)
+        if self.atol_secondary is not None:
+            self.atol_secondary = number("atol_secondary", self.atol_secondary, ge=0.0)
+        self.reaction_scale = bool(self.reaction_scale)
+        self.cycle_window = integer("cycle_window", self.cycle_window, ge=1)
+        if self.cycle_steps is not None:
+            self.cycle_steps = tuple(number("cycle_steps", a, gt=0.0) for a in self.cycle_steps)
+            if not self.cycle_steps:
+                raise ParameterError("cycle_steps", self.cycle_steps, "at least one step length, or None")
+        self.halve_on_error = integer("halve_on_error", self.halve_on_error, ge=0)
+        self.thaw_rule = choice("thaw_rule", self.thaw_rule, THAW_RULES)
+        if self.event_rtol is not None:
+            self.event_rtol = number("event_rtol", self.event_rtol, gt=0.0)
+        self.event_after = integer("event_after", self.event_after, ge=0)
+        self.max_augment = integer("max_augment", self.max_augment, ge=0)
+        self.augment_rtol = number("augment_rtol", self.augment_rtol, ge=0.0)
+
+    @property
+    def secondary_atol(self) -> float:
+        """``atol`` of the secondary DOFs (``atol_secondary``, default ``atol``)."""
+        return self.atol if self.atol_secondary is None else self.atol_secondary
+
+    def primary_ok(self, rn1: float, F: float, r0: float) -> bool:
+        """The residual test of the primary DOFs: norm ``rn1``, force scale ``F``, initial residual ``r0``."""
+        if self.tolerance == "max":
+            return rn1 <= max(self.rtol * F, self.atol)
+        return rn1 <= self.rtol * F + self.atol + self.roundoff * r0
+
+    def secondary_ok(self, rn2: float, F2: float) -> bool:
+        """The residual test of the secondary DOFs (pressures) against their own scale ``F2``."""
+        if self.tolerance == "max":
+            return rn2 <= max(self.rtol * F2, self.secondary_atol)
+        return rn2 <= self.rtol * F2 + self.secondary_atol
+
+    def cycles(self, hist: list) -> bool:
+        """Whether the best of the last ``cycle_window`` residuals of ``hist`` has not halved the best before."""
+        w = self.cycle_window
+        return len(hist) >= 2 * w and min(hist[-w:]) > 0.5 * min(hist[:-w])
 
     @property
     def snap(self) -> float:
@@ -252,6 +377,15 @@ class StepResult:
         Converged with the model's switches frozen (see ``NewtonOptions.freeze_after``).
     thaws : int
         Releases of a frozen set in the increment.
+    event_accepted : bool
+        The primary residual test was passed as a state stalled on events
+        (``NewtonOptions.event_rtol``), at some iterate of the increment.
+    augmentations : int
+        Multiplier updates (``augment``) made in the increment.
+    cause : str
+        On failure, the bare cause: the text of the exception that stopped
+        the increment (the model's evaluation, the factorisation), or
+        ``"non-finite residual"`` / ``"non-finite update"``; ``""`` otherwise.
     """
 
     converged: bool
@@ -273,6 +407,9 @@ class StepResult:
     events: list = field(default_factory=list)
     frozen: bool = False
     thaws: int = 0
+    event_accepted: bool = False
+    augmentations: int = 0
+    cause: str = ""
 
 
 @dataclass

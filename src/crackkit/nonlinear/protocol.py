@@ -50,6 +50,17 @@ Optional (looked up with ``getattr``; a model without them behaves as stated)
     evaluations (the model's own hysteresis band decides what a switch is),
     ``freeze_events(False)`` releases it. See
     :class:`crackkit.nonlinear.options.NewtonOptions` ``freeze_after``.
+``needs_augmentation() -> bool`` and ``augment()``
+    An outer (augmented-Lagrangian, Uzawa) loop: once an iterate is nearly in
+    equilibrium at the present multipliers, the Newton asks
+    ``needs_augmentation()`` (a constraint still violated beyond its
+    tolerance) and, if so, calls ``augment()`` (update the multipliers kept on
+    the model), evaluates the same state again and iterates on with a fresh
+    budget (``NewtonOptions`` ``max_augment``, ``augment_rtol``). Both or none.
+``tangent_symmetric(trial) -> bool``
+    Whether the tangent of the evaluation that returned ``trial`` is
+    symmetric, for a model whose symmetry changes from one evaluation to the
+    next (contact with friction); overrides ``symmetric_tangent``.
 """
 from __future__ import annotations
 
@@ -60,7 +71,7 @@ from typing import Any, Callable, Protocol, runtime_checkable
 import numpy as np
 
 __all__ = ["Increment", "NonlinearModel", "Committing", "Snapshotting", "EventControlled",
-           "ReferenceForces", "accepts"]
+           "ReferenceForces", "Augmented", "accepts"]
 
 
 @dataclass(frozen=True)
@@ -142,6 +153,19 @@ class ReferenceForces(Protocol):
 
     def reference_forces(self, trial: Any) -> tuple[float, float]:
         """``(primary, secondary)`` force scales at the evaluation that returned ``trial``."""
+        ...
+
+
+@runtime_checkable
+class Augmented(Protocol):
+    """A model with an outer multiplier loop (augmented Lagrangian) driven by the Newton."""
+
+    def needs_augmentation(self) -> bool:
+        """Whether a constraint is still violated beyond its tolerance at the last evaluation."""
+        ...
+
+    def augment(self) -> None:
+        """Update the multipliers (Uzawa) from the last evaluation."""
         ...
 
 
