@@ -444,3 +444,18 @@ def test_registry_names_and_parameters():
     assert isinstance(crit, MinimumStrainEnergyDensity) and crit.r_c == 0.05
     with pytest.raises(ParameterError, match="accepts"):
         reg.create("mts", radius=0.1)
+
+
+def test_a_sampled_extremum_behind_the_tip_is_no_direction_of_growth():
+    """The field branch looks for the extremum in the forward half only (a crack does not kink backwards)."""
+    from crackkit.fracture.criteria._search import extremum_from_values
+
+    behind = lambda t: -np.cos(np.asarray(t) + np.radians(115.0))   # its only minimum at -115 deg
+    assert extremum_from_values(behind, "min") is None
+    ahead = lambda t: -np.cos(np.asarray(t) + np.radians(60.0))     # the same shape, its minimum at -60 deg
+    assert extremum_from_values(ahead, "min") == pytest.approx(np.radians(-60.0), abs=1e-8)
+    # the MSED branch of a nearly incompressible solid in pure mode II: arccos((kappa - 1) / 6) = 89.05 deg
+    kappa = 3.0 - 4.0 * 0.475
+    theta = -np.arccos((kappa - 1.0) / 6.0)
+    near = lambda t: np.cos(np.asarray(t) - theta + np.pi)           # minimum at theta, just inside the bound
+    assert extremum_from_values(near, "min") == pytest.approx(theta, abs=1e-8)

@@ -271,14 +271,21 @@ def extremum_from_derivative(df: Func, kind: str) -> float | None:
                         xtol=1e-300, rtol=4 * np.finfo(float).eps, maxiter=500))
 
 
+#: The largest kink angle a criterion may return (rad): a crack does not kink backwards. The LEFM
+#: branches all lie within it (MTS 70.5 deg; MSED ``arccos((kappa - 1) / 6)``, 90 deg at kappa = 1);
+#: a field dominated by something else than the tip (a tool pressing on the faces just behind it) can
+#: have its nearest extremum behind the tip, which is not a direction of growth.
+MAX_KINK = 0.5 * np.pi
+
+
 def _grid_candidates(t: np.ndarray, w: np.ndarray) -> np.ndarray:
-    """Indices of interior grid maxima of ``w`` at ``t <= 0``."""
+    """Indices of interior grid maxima of ``w`` at ``-MAX_KINK <= t <= 0``."""
     i = np.arange(1, t.size - 1)
     up = w[i] >= w[i - 1]
     down = w[i] >= w[i + 1]
     strict = (w[i] > w[i - 1]) | (w[i] > w[i + 1])
     i = i[up & down & strict]
-    return i[t[i] <= 0.0]
+    return i[(t[i] <= 0.0) & (t[i] >= -MAX_KINK - 1e-12)]
 
 
 def extremum_from_values(f: Func, kind: str, *, zoom: int = 3) -> float | None:
@@ -286,7 +293,8 @@ def extremum_from_values(f: Func, kind: str, *, zoom: int = 3) -> float | None:
 
     Grid maxima of ``+-f`` on a uniform, symmetric 0.25 deg grid over
     ``[-pi, pi]`` (the crack faces only serve as neighbours and are never
-    returned); the one at ``theta <= 0`` nearest to 0 is refined as the root
+    returned); the one at ``-MAX_KINK <= theta <= 0`` (:data:`MAX_KINK`: not behind the
+    tip) nearest to 0 is refined as the root
     of the central difference of ``f`` (step :data:`FD_STEP`) with Brent's
     method, which reaches ~1e-10 rad on smooth fields (a search on values
     alone stalls at ~1e-8). When no grid extremum exists, the search zooms
