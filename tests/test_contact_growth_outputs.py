@@ -146,3 +146,24 @@ def test_a_failing_run_writes_its_last_converged_state(tmp_path):
     assert "last converged state: fields/step_0002.vtu (history step 2)" in summary["notes"]
     m = meshio.read(tmp_path / "fields/step_0002.vtu")
     assert np.abs(m.point_data["displacement"]).max() > 0
+
+
+@pytest.mark.parametrize("reading", ["energy", "williams"])
+def test_a_failed_fit_stops_only_the_run_it_drives(reading):
+    """An annulus too small to hold a node: the fit fails at the first insertion.
+
+    Read by ``"williams"`` the run cannot go on (its direction is the fit's): it stops saying so. Read by
+    ``"energy"`` the fit is only for the record: the failure is recorded with the kink, K is NaN and the
+    insertion is made along the sampled fields' direction.
+    """
+    res = grow_contact(WedgeGrowth(tilt_deg=5.0), insertions=1, criterion="mts", r_c=0.05, radii=(1e-9, 2e-9),
+                       tip_reading=reading, fields=False, plots=False)
+    if reading == "williams":
+        assert res.insertions == 0 and "Williams fit failed" in res.stop_reason
+        return
+    assert res.insertions == 1
+    kink = res.kinks[0]
+    assert "fit_failed" in kink and kink["fit_trusted"] is False
+    assert math.isfinite(kink["theta_deg"]) and "theta_williams_deg" not in kink
+    row = next(r for r in res.history if r["event"] == "insertion")
+    assert math.isnan(row["K_I"]) and row["K_trusted"] == 0

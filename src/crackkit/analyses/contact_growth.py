@@ -103,11 +103,11 @@ from ..protocols import ContactGrowthProblem, require
 from .base import Analysis, Stop, recording
 from ..errors import GeometryError, ParameterError, ProblemError
 from ..io.run_writer import RunWriter
-from ..validate import number
+from ..validate import choice, number
 from ..contact.solver import ContactModel, newton
 from ..fracture.criteria import kink, make_criteria
 from ..fracture.increment import crack_increment
-from .contact_growth_options import ContactGrowthOptions, ContactGrowthResult
+from .contact_growth_options import TIP_READINGS, ContactGrowthOptions, ContactGrowthResult
 from .contact_growth_output import FieldRecorder, finish_contact_growth, stop_location, tip_columns
 from .contact_growth_stepper import _Stepper
 from .contact_growth_tip import (FitFailed, body_criticality, body_fields, body_tip_state, contact_distance,
@@ -177,12 +177,14 @@ def grow_contact(problem: Any, *, out: str | Path | None = None, progress: Calla
         Fixed annulus ``(r_in, r_out)`` of the fit (default :func:`~crackkit.fracture.tipstate.fit_radii`
         at every insertion).
     tip_reading : {"energy", "williams"}, optional
-        How the criteria read the tip (:class:`ContactGrowthOptions`; default ``"williams"`` with
-        ``sif_method="fit"``, ``"energy"`` with ``"none"``): ``"energy"``, the sampled fields at
+        How the criteria read the tip (:class:`ContactGrowthOptions`; default the problem's parameter
+        ``tip_reading`` if it has one, else ``"williams"`` with ``sif_method="fit"``, ``"energy"`` with
+        ``"none"``): ``"energy"``, the sampled fields at
         ``r_c`` (``source="fields"``; a finite-strain body gives the energy density ``W(F)`` of its
         material and the Cauchy stress), ``"williams"``, K of the fit (``source="k"``). With the fit
         the driving criterion is evaluated in the other reading too (``theta_energy_deg``,
-        ``theta_williams_deg`` of every kink).
+        ``theta_williams_deg`` of every kink); a fit that fails stops a run it drives and is only
+        recorded (``fit_failed``, no K) in a run read by ``"energy"``.
     strain_limit : float
         Finite strain: the fit's ring is moved out until ``|Grad u| <= strain_limit`` on it
         (:func:`~crackkit.analyses.contact_growth_tip.small_strain_ring`; not with fixed ``radii``).
@@ -209,6 +211,11 @@ def grow_contact(problem: Any, *, out: str | Path | None = None, progress: Calla
     event_fraction, backoff, max_insertions_per_load = opts.event_fraction, opts.backoff, opts.max_insertions_per_load
     plots, sif_method, radii, reading = opts.plots, opts.sif_method, opts.radii, opts.reading
     params = dict(problem.params)
+    if opts.tip_reading is None and params.get("tip_reading") is not None:  # the problem's own default reading
+        reading = choice("tip_reading", params["tip_reading"], TIP_READINGS)
+        if reading == "williams" and sif_method != "fit":
+            raise ParameterError("tip_reading", reading, "'energy' with sif_method='none' (the Williams reading "
+                                 "is the fit: sif_method='fit')")
     max_insert = opts.insertions if opts.insertions is not None else int(params.get("insertions") or 10)
     h_c = params.get("h_cohesive")
     r_c = opts.r_c if opts.r_c is not None else (criterion_parameters or {}).get("r_c", params.get("r_c"))
@@ -325,7 +332,8 @@ def grow_contact(problem: Any, *, out: str | Path | None = None, progress: Calla
             try:
                 tip, thetas, alt, fit = read_tip(m, i, b, u_b, cracks[k].path, e, b.interfaces[k], criteria=crits,
                                                  others=others, sif_method=sif_method, radii=radii, domain=domain,
-                                                 strain_limit=opts.strain_limit, pre=pre)
+                                                 strain_limit=opts.strain_limit, pre=pre,
+                                                 fit_required=reading == "williams")
             except FitFailed as exc:
                 raise Stop(f"the Williams fit failed at the tip of crack {k} (end {e}): {exc}")
             th = thetas[criterion]

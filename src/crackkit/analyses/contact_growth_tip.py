@@ -230,7 +230,8 @@ def body_tip_state(body: Any, u_body: np.ndarray, path: Any, end: int, *, stress
 
 def read_tip(model: ContactModel, body_index: int, body: Any, u_body: np.ndarray, path: Any, end: int,
              ci: Any, *, criteria: dict, others: dict, sif_method: str, radii: tuple[float, float] | None,
-             domain: Any, strain_limit: float, pre: dict) -> tuple[TipState, dict, dict, dict]:
+             domain: Any, strain_limit: float, pre: dict, fit_required: bool = True
+             ) -> tuple[TipState, dict, dict, dict]:
     """The state at the cohesive tip ``path.tip(end)`` and the criteria's kinks on it (one insertion).
 
     Parameters
@@ -253,6 +254,9 @@ def read_tip(model: ContactModel, body_index: int, body: Any, u_body: np.ndarray
         The body's outline (the fit's annulus stays clear of it).
     pre : dict
         :func:`body_fields` of the body.
+    fit_required : bool
+        Whether the driving reading is the fit's (``"williams"``). When it is not, a fit that fails
+        is recorded (``fit["failed"]``, the reason; no K) and the criteria read the sampled fields.
 
     Returns
     -------
@@ -262,7 +266,7 @@ def read_tip(model: ContactModel, body_index: int, body: Any, u_body: np.ndarray
     Raises
     ------
     FitFailed
-        When the Williams fit fails (the caller stops the run).
+        When the Williams fit fails and it drives (``fit_required``; the caller stops the run).
     """
     fit: dict = {}
     pos0, _ = path.tip(end)
@@ -274,8 +278,14 @@ def read_tip(model: ContactModel, body_index: int, body: Any, u_body: np.ndarray
                                  d_contact=contact_distance(model, body_index, pos0), info=fit,
                                  strain_limit=strain_limit, **pre)
         except Exception as exc:
-            raise FitFailed(str(exc)) from exc
-        fit.update(K_I=tip.K_I, K_II=tip.K_II)
+            if fit_required:
+                raise FitFailed(str(exc)) from exc
+            fit.clear()
+            fit.update(failed=str(exc), trusted=False, untrusted_why=f"the fit failed: {exc}")
+            tip = body_tip_state(body, u_body, path, end, strain_limit=strain_limit, **pre)
+            others = {}  # no K: the other (Williams) reading has nothing to read
+        else:
+            fit.update(K_I=tip.K_I, K_II=tip.K_II)
     else:
         tip = body_tip_state(body, u_body, path, end, strain_limit=strain_limit, **pre)
     thetas = {n: kink(c, tip) for n, c in criteria.items()}
