@@ -111,6 +111,9 @@ class Needle(Problem):
                        optional=True),
         "h_crack": Param(None, _by_preset("h_crack", "element size along the crack and around the tip"), gt=0.0,
                          kind="float", optional=True),
+        "tip_reading": Param("williams", "how the criteria read the cohesive tip: williams (K of the Williams fit) "
+                             "or energy (the sampled fields at r_c, as the paper does); at the needle neither can "
+                             "be vouched for yet once the apex is just behind the tip", choices=("williams", "energy")),
         "r_c": Param(None, "sampling radius of field criteria (default 4 h_crack)", gt=0.0, kind="float",
                      optional=True),
         "h_needle": Param(1.0, "element size of the needle", gt=0.0),
