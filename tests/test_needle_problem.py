@@ -235,3 +235,27 @@ def test_a_deep_notch_is_allowed_up_to_the_heel_of_the_leading_bevel(c):
     assert s.notch_depth < 0.9 * reach
     with pytest.raises(ParameterError, match="notch_depth"):
         Needle(c=c, W=200.0, H=200.0, notch_depth=0.95 * reach).setup()
+
+
+def test_h_tip_finer_than_h_crack_is_refused():
+    with pytest.raises(ParameterError, match="h_tip"):
+        Needle(h_tip=1.0, h_crack=0.5).setup()
+
+
+def test_the_cohesive_tip_is_meshed_at_h_tip():
+    """The edges at the cohesive tip have about the size asked for (gmsh's size field: within a factor 2)."""
+    kw = dict(W=24.0, H=24.0, c=0.0, depth=2.0, free_crack=2.0, h_gel=4.0, h_crack=0.8)
+
+    def tip_edges(**more):
+        s = Needle(**kw, **more).setup()
+        m = s.gel_mesh()
+        mesh = getattr(m, "mesh", m)
+        tip = s.crack().points[-1]
+        e = mesh.facets
+        mid = 0.5 * (mesh.p[:, e[0]] + mesh.p[:, e[1]])
+        near = np.hypot(mid[0] - tip[0], mid[1] - tip[1]) < 0.5
+        return np.linalg.norm(mesh.p[:, e[0, near]] - mesh.p[:, e[1, near]], axis=0)
+
+    fine, plain = tip_edges(h_tip=0.2, tip_disc=2.0), tip_edges()
+    assert 0.1 < np.median(fine) < 0.4
+    assert np.median(plain) > 2.0 * np.median(fine)

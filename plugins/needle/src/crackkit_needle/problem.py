@@ -114,6 +114,9 @@ class Needle(Problem):
         "tip_reading": Param("williams", "how the criteria read the cohesive tip: williams (K of the Williams fit) "
                              "or energy (the sampled fields at r_c, as the paper does); at the needle neither can "
                              "be vouched for yet once the apex is just behind the tip", choices=("williams", "energy")),
+        "h_tip": Param(None, "element size at the cohesive tip (auto: h_crack)", gt=0.0, kind="float", optional=True),
+        "tip_disc": Param(None, "radius of the refined disc around the cohesive tip (auto: 4 h_crack)", gt=0.0,
+                          kind="float", optional=True),
         "r_c": Param(None, "sampling radius of field criteria (default 4 h_crack)", gt=0.0, kind="float",
                      optional=True),
         "h_needle": Param(1.0, "element size of the needle", gt=0.0),
@@ -193,6 +196,7 @@ class Needle(Problem):
                            sigma_max=self.sigma_max, mu=self.mu, notch_depth=self.notch_depth, a_cz=self.a_cz,
                            entry=self.entry, free_crack=self.free_crack, mouth_radius=self.mouth_radius,
                            h_mouth=self.h_mouth, smoothing=self.smoothing, wall_gap=self.wall_gap,
+                           h_tip=self.h_tip, tip_disc=self.tip_disc,
                            depth=self.depth, steps=self.steps, h_gel=self.h_gel, h_crack=self.h_crack,
                            h_needle=self.h_needle, h_needle_tip=self.h_needle_tip,
                            large_deformation=self.large_deformation, penalty_factor=self.penalty_factor,

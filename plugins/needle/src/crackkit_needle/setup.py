@@ -86,6 +86,11 @@ class NeedleSetup:
     free_crack: float = 0.0
     #: clearance between each flank and its guiding wall (0: the walls touch the flanks)
     wall_gap: float = 0.0
+    #: element size at the cohesive tip, within ``tip_disc`` of it (``None``: ``h_crack``); the needle's
+    #: apex sits 0.4-0.7 mm behind the tip when it cuts, and the tip reading needs elements well inside that
+    h_tip: float | None = None
+    #: radius of the refined disc around the cohesive tip (``None``: ``4 h_crack``)
+    tip_disc: float | None = None
 
     def __post_init__(self) -> None:
         for key in ("E_gel", "E_needle", "Gc", "sigma_max", "notch_depth", "a_cz", "depth", "h_gel", "h_crack",
@@ -96,6 +101,10 @@ class NeedleSetup:
         number("mu", self.mu, ge=0.0)
         number("free_crack", self.free_crack, ge=0.0)
         number("wall_gap", self.wall_gap, ge=0.0)
+        if self.h_tip is not None and not 0.0 < self.h_tip <= self.h_crack:
+            raise ParameterError("h_tip", self.h_tip, f"in (0, h_crack = {self.h_crack:g}] (the tip is the finest)")
+        if self.tip_disc is not None:
+            number("tip_disc", self.tip_disc, gt=0.0)
         for key in ("nu_gel", "nu_needle"):
             number(key, getattr(self, key), gt=-1.0, lt=0.5)
         root = -float(self.notch_outline().tip_point()[1])  # depth of the notch's root (sharp apex or rounded)
@@ -182,8 +191,10 @@ class NeedleSetup:
             for arc in self.mouth_arcs():
                 refine.append((float(arc.center[0]), float(arc.center[1]), h_mouth,
                                max(4.0 * self.mouth_radius, 2.0 * self.h_crack)))
-        return build_mesh(self.gel_domain(), cracks, h=self.h_gel, h_tip=self.h_crack,
-                          h_crack=self.h_crack, tip_radius=4 * self.h_crack, growth=0.3, refine=refine)
+        h_tip = self.h_crack if self.h_tip is None else self.h_tip
+        r_tip = 4.0 * self.h_crack if self.tip_disc is None else self.tip_disc
+        return build_mesh(self.gel_domain(), cracks, h=self.h_gel, h_tip=h_tip,
+                          h_crack=self.h_crack, tip_radius=r_tip, growth=0.3, refine=refine)
 
     def mouth_arcs(self) -> list:
         """The rounded corners of the gel's mouth (the pieces named ``mouth``; none if ``mouth_radius = 0``)."""
