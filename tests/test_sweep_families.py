@@ -121,22 +121,14 @@ def test_families_of_one_and_two_varied_parameters():
     assert families([{"a": 1, "c": 0}, {"a": 1, "c": 8}], ["a", "c"])[0].key == "c"   # a single value: no family
 
 
-def _result(tmp_path: Path, vary: dict, kappas: list[float], *, records_hold_history: bool = True) -> SweepResult:
+def _result(tmp_path: Path, vary: dict, kappas: list[float]) -> SweepResult:
     jobs = grid(vary)
     recs = []
     for j, k in zip(jobs, kappas):
         hist = _history(k, offset=0.2)
         rec = {"status": "done", "wall_time": 0.1, "paths": [[[0.0, 0.0], [0.1, 1.0]]],
-               "summary": {"stop_reason": "end of schedule", "insertions": 12, "peak_force": 7.0}}
-        if records_hold_history:
-            rec["curve"] = {c: [r[c] for r in hist] for c in ("displacement", "force", "deflection", "insertions")}
-        else:  # an older record: force only; the deflection is in the job's history.csv
-            rec["curve"] = {c: [r[c] for r in hist] for c in ("displacement", "force")}
-            (tmp_path / j.name).mkdir()
-            with open(tmp_path / j.name / "history.csv", "w", newline="") as f:
-                w = csv.DictWriter(f, fieldnames=list(hist[0]))
-                w.writeheader()
-                w.writerows(hist)
+               "summary": {"stop_reason": "end of schedule", "insertions": 12, "peak_force": 7.0},
+               "curve": {c: [r[c] for r in hist] for c in ("displacement", "force", "deflection", "insertions")}}
         recs.append(rec)
     return SweepResult("needle", jobs, recs, str(tmp_path))
 
@@ -183,13 +175,14 @@ def test_two_families_fig2_has_four_panels(tmp_path, saved_figures):
     assert "c" in fig.axes[2].get_title() and "E_ratio" in fig.axes[0].get_title()
 
 
-def test_history_is_read_from_the_job_folder_when_the_record_lacks_it(tmp_path, saved_figures):
-    res = _result(tmp_path, {"c": [0, 8, 16]}, [0.5, 0.25, 0.125], records_hold_history=False)
-    write_sweep(tmp_path, res)
-    _assert_labelled(saved_figures["fig2.png"], 2)
-    assert [float(r["kappa"]) for r in _rows(tmp_path / "sweep.csv")] == pytest.approx([0.5, 0.25, 0.125],
-                                                                                       rel=1e-10)
-    assert curvature(read_history(tmp_path / res.jobs[0].name)).kappa == pytest.approx(0.5, rel=1e-10)
+def test_a_run_folders_history_gives_its_curvature(tmp_path):
+    hist = _history(0.5, offset=0.2)
+    with open(tmp_path / "history.csv", "w", newline="") as f:
+        w = csv.DictWriter(f, fieldnames=list(hist[0]))
+        w.writeheader()
+        w.writerows(hist)
+    assert curvature(read_history(tmp_path)).kappa == pytest.approx(0.5, rel=1e-10)
+    assert read_history(tmp_path / "missing") == {}
 
 
 def test_force_only_runs_get_a_force_family_and_no_kappa(tmp_path, saved_figures):

@@ -103,11 +103,11 @@ from ..protocols import ContactGrowthProblem, require
 from .base import Analysis, Stop, recording
 from ..errors import GeometryError, ParameterError, ProblemError
 from ..io.run_writer import RunWriter
-from ..validate import choice, number
+from ..validate import number
 from ..contact.solver import ContactModel, newton
 from ..fracture.criteria import kink, make_criteria
 from ..fracture.increment import crack_increment
-from .contact_growth_options import TIP_READINGS, ContactGrowthOptions, ContactGrowthResult
+from .contact_growth_options import ContactGrowthOptions, ContactGrowthResult
 from .contact_growth_output import FieldRecorder, finish_contact_growth, stop_location, tip_columns
 from .contact_growth_stepper import _Stepper
 from .contact_growth_tip import (FitFailed, body_criticality, body_fields, body_tip_state, contact_distance,
@@ -199,6 +199,8 @@ def grow_contact(problem: Any, *, out: str | Path | None = None, progress: Calla
     ContactGrowthResult
     """
     require(problem, ContactGrowthProblem, "contact-growth")
+    if tip_reading is None:  # the problem's own reading, validated with the run's options
+        tip_reading = dict(problem.params).get("tip_reading")
     opts = ContactGrowthOptions.from_options({
         "criterion": criterion, "criteria": criteria, "criterion_parameters": criterion_parameters, "da": da,
         "insertions": insertions, "r_c": r_c, "steps": steps, "max_iter": max_iter, "rtol": rtol,
@@ -211,11 +213,6 @@ def grow_contact(problem: Any, *, out: str | Path | None = None, progress: Calla
     event_fraction, backoff, max_insertions_per_load = opts.event_fraction, opts.backoff, opts.max_insertions_per_load
     plots, sif_method, radii, reading = opts.plots, opts.sif_method, opts.radii, opts.reading
     params = dict(problem.params)
-    if opts.tip_reading is None and params.get("tip_reading") is not None:  # the problem's own default reading
-        reading = choice("tip_reading", params["tip_reading"], TIP_READINGS)
-        if reading == "williams" and sif_method != "fit":
-            raise ParameterError("tip_reading", reading, "'energy' with sif_method='none' (the Williams reading "
-                                 "is the fit: sif_method='fit')")
     max_insert = opts.insertions if opts.insertions is not None else int(params.get("insertions") or 10)
     h_c = params.get("h_cohesive")
     r_c = opts.r_c if opts.r_c is not None else (criterion_parameters or {}).get("r_c", params.get("r_c"))

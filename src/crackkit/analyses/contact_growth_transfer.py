@@ -62,9 +62,7 @@ def transfer_state(old: ContactModel, new: ContactModel, x_old: np.ndarray) -> t
         np_.slave, np_.history = op.slave, op.history
         # the augmented-Lagrangian multipliers ride on the history's key grid: moved with it (a fresh
         # pair has none, and the first Uzawa update after the remesh then jumps from the bare penalty)
-        np_.multipliers = None if op.multipliers is None else op.multipliers.copy()
-        np_._committed_pg = op._committed_pg
-        np_.layer_work = op.layer_work
+        np_.restore_layer(op.layer_state())
         if _same_surface(op.master, np_.master):
             # anchors on the unchanged master, moved to the nearest old point (current positions, same side)
             np_.rebuild(new_slave, None, positions=(x_old, x_new))

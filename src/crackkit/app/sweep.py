@@ -27,9 +27,8 @@ writes, as the jobs finish:
   beyond the entry: ``kappa``, ``kappa_r2``, ``kappa_basis``, ``kappa_points``
   (:func:`crackkit.io.families.curvature`).
 
-A job's force record comes from its record (``curve``: ``displacement``, ``force``,
-and ``deflection``, ``insertions`` when the history has them) or, when that lacks
-them, from ``out/<job>/history.csv``.
+A job's force record is its record's ``curve``: ``displacement``, ``force``, and
+``deflection``, ``insertions`` when the history has them.
 """
 from __future__ import annotations
 
@@ -53,7 +52,7 @@ from ..plugin.manager import components
 from ..io.jsonio import jsonable
 from ..io.writer import path_figsize, setup_path_axes
 from ..io.compare import plot_force_deflection
-from ..io.families import curvature, families, has_force, read_history, table
+from ..io.families import curvature, families, has_force, table
 
 __all__ = ["SweepJob", "SweepResult", "grid", "sweep"]
 
@@ -103,8 +102,7 @@ class SweepResult:
 
     def table(self) -> list[dict]:
         """One flat row per job (what ``sweep.csv`` holds)."""
-        out = None if self.out is None else Path(self.out)
-        return [_row(j, r, out) for j, r in zip(self.jobs, self.records)]
+        return [_row(j, r) for j, r in zip(self.jobs, self.records)]
 
 
 def grid(vary: dict[str, Sequence[Any]], criteria: Sequence[str] = ()) -> list[SweepJob]:
@@ -207,7 +205,7 @@ def sweep(problem: str, vary: dict[str, Sequence[Any]], *, criteria: Sequence[st
             result.records[i] = rec
             done += 1
             if writer is not None:
-                writer.add(_row(jobs[i], rec, out_dir))
+                writer.add(_row(jobs[i], rec))
             if progress is not None:
                 status = rec["status"] if rec["status"] == "done" else f"FAILED ({rec['error'][:80]})"
                 progress(done, len(jobs), f"{jobs[i].label}: {status} ({rec['wall_time']:.1f} s)")
@@ -224,25 +222,15 @@ def sweep(problem: str, vary: dict[str, Sequence[Any]], *, criteria: Sequence[st
     return result
 
 
-def _job_table(job: SweepJob, rec: dict | None, out: Path | None) -> dict:
-    """The force record of a finished job as float columns (empty without one).
-
-    The record's ``curve``; when it lacks ``deflection`` or ``insertions`` (or there
-    is none) and ``out/<job>/history.csv`` has a force record, that file's columns.
-    """
+def _job_table(rec: dict | None) -> dict:
+    """The force record (``curve``) of a finished job as float columns (empty without one)."""
     if not rec or rec.get("status") != "done":
         return {}
     cols = table(rec.get("curve"))
-    if has_force(cols) and "deflection" in cols and "insertions" in cols:
-        return cols
-    if out is not None:
-        hist = read_history(Path(out) / job.name)
-        if has_force(hist):
-            return hist
     return cols if has_force(cols) else {}
 
 
-def _row(job: SweepJob, rec: dict | None, out: Path | None = None) -> dict:
+def _row(job: SweepJob, rec: dict | None) -> dict:
     row: dict[str, Any] = {"job": job.name, **job.values, "criterion": job.criterion or ""}
     if rec is None:
         row["status"] = "not run"
@@ -268,7 +256,7 @@ def _row(job: SweepJob, rec: dict | None, out: Path | None = None) -> dict:
     kinks = s.get("kinks")
     if isinstance(kinks, list) and kinks:
         row["first_kink_deg"] = kinks[0].get("theta_deg")
-    fit = curvature(_job_table(job, rec, out))
+    fit = curvature(_job_table(rec))
     if fit is not None:
         row.update(fit.columns())
     return row
@@ -363,7 +351,7 @@ def _family_plot(out: Path, result: SweepResult) -> None:
     """``fig2.png``: per varied parameter its families, force (and deflection) against ``D``."""
     if not result.jobs:
         return
-    tables = {j.index: _job_table(j, r, out) for j, r in zip(result.jobs, result.records)}
+    tables = {j.index: _job_table(r) for j, r in zip(result.jobs, result.records)}
     if not any(has_force(t) for t in tables.values()):
         return
     points = [{**j.values, **({"criterion": j.criterion} if j.criterion else {})} for j in result.jobs]
