@@ -29,6 +29,9 @@ from scipy.spatial import cKDTree
 
 __all__ = ["locate", "interpolate_displacement", "interpolate_scalar", "transfer_history"]
 
+#: Barycentric coordinates down to ``-INSIDE_TOL`` count as inside a triangle (round-off on its edges).
+INSIDE_TOL = 1e-10
+
 
 def _barycentric(tri: np.ndarray, x: np.ndarray) -> np.ndarray:
     """Barycentric coordinates (3, n) of points ``x`` (2, n) in triangles ``tri`` (2, 3, n)."""
@@ -40,21 +43,33 @@ def _barycentric(tri: np.ndarray, x: np.ndarray) -> np.ndarray:
 
 
 def locate(mesh: skfem.MeshTri1, x: np.ndarray, k: int = 12) -> np.ndarray:
-    """Element of ``mesh`` containing each point of ``x`` (2, n): the most-inside of the ``k`` nearest.
+    """Element of ``mesh`` containing each point of ``x`` (2, n): the most-inside of the nearest by centroid.
 
-    Points outside the mesh get the element they are least outside of.
+    The ``k`` elements of nearest centroid are tried first; a point that none of them contains
+    (a slim element next to small ones: its centroid can be farther than a dozen others, and the
+    least-outside candidate may then lie across a crack) is tried against four times as many,
+    up to every element. Points outside the mesh get the element they are least outside of.
     """
     x = np.asarray(x, dtype=float)
     cen = mesh.p[:, mesh.t].mean(axis=1)
-    k = min(k, cen.shape[1])
-    _, cand = cKDTree(cen.T).query(x.T, k=k)
-    cand = cand.reshape(x.shape[1], k)
-    score = np.empty(cand.shape)
-    for j in range(k):  # k is a small constant: loop over candidates, vectorised over points
-        lam = _barycentric(mesh.p[:, mesh.t[:, cand[:, j]]], x)
-        score[:, j] = lam.min(axis=0)
-    best = np.argmax(score, axis=1)
-    return cand[np.arange(cand.shape[0]), best]
+    tree = cKDTree(cen.T)
+    found = np.empty(x.shape[1], dtype=np.int64)
+    todo = np.arange(x.shape[1])
+    while todo.size:
+        kk = min(k, cen.shape[1])
+        _, cand = tree.query(x[:, todo].T, k=kk)
+        cand = cand.reshape(todo.size, kk)
+        score = np.empty(cand.shape)
+        for j in range(kk):  # loop over candidates, vectorised over points
+            lam = _barycentric(mesh.p[:, mesh.t[:, cand[:, j]]], x[:, todo])
+            score[:, j] = lam.min(axis=0)
+        best = np.argmax(score, axis=1)
+        found[todo] = cand[np.arange(todo.size), best]
+        if kk >= cen.shape[1]:
+            break
+        todo = todo[score[np.arange(todo.size), best] < -INSIDE_TOL]
+        k = 4 * kk
+    return found
 
 
 def _scalar(basis: skfem.Basis) -> tuple[Any, np.ndarray]:
