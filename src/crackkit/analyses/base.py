@@ -47,8 +47,8 @@ __all__ = ["Stop", "RunResult", "Analysis", "recording", "analysis_for", "get_an
 #: The run options that ``crackkit run`` and :func:`crackkit.api.run` may hand to any analysis; one that an
 #: analysis has no use for is ignored by an :class:`Options` class that lists it in ``ignores``.
 RUN_OPTIONS: frozenset[str] = frozenset({
-    "criterion", "criteria", "criterion_parameters", "da", "da_relative", "adaptive", "corrector", "steps",
-    "max_length", "solver", "sif_method", "sif_radius", "fields", "plots"})
+    "criterion", "criteria", "criterion_parameters", "da", "da_relative", "adaptive", "corrector", "kink_control",
+    "steps", "max_length", "solver", "sif_method", "sif_radius", "fields", "plots"})
 
 _O = TypeVar("_O", bound="Options")
 

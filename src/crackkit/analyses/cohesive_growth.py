@@ -50,6 +50,7 @@ from ..validate import number
 from ..cohesive.insertion import cohesive_tip_state, model_criticality
 from ..fracture.criteria import kink, make_criteria
 from ..fracture.increment import crack_increment
+from ..fracture.kink_control import make_kink_control
 from ..cohesive.model import CohesiveCrack, CohesiveModel
 from ..cohesive.transfer import interpolate_displacement, transfer_history
 
@@ -164,6 +165,7 @@ def run_cohesive(problem: Any, *, out: str | Path | None = None, progress: Calla
     R_prev = np.zeros(model.fixed.size)
     crit_names = list(opts.criteria)
     last_theta = {n: math.nan for n in crit_names}
+    kink_rule = make_kink_control(opts.kink_control)
     last_K = (math.nan, math.nan)
     inserted: list[str] = []
     counters = {"step": 0, "increments": 0, "insertions": 0, "cutbacks": 0}
@@ -281,16 +283,17 @@ def run_cohesive(problem: Any, *, out: str | Path | None = None, progress: Calla
             if not math.isfinite(th):
                 raise Stop(f"the criterion {opts.criterion!r} gave no direction at the tip of crack {i} "
                             f"(end {e})")
+            laid = kink_rule.step((i, e), tip.direction, th)
             last_theta.update(thetas)
             last_K = (tip.K_I, tip.K_II)
             result.kinks.append({"step": counters["step"], "lam": lam, "crack": i, "end": e,
                                  "x": tip.position[0], "y": tip.position[1],
-                                 "direction_deg": math.degrees(tip.direction), "theta_deg": math.degrees(th),
+                                 "direction_deg": math.degrees(tip.direction), "theta_deg": math.degrees(laid.laid),
+                                 "kink_k": laid.k,
                                  **{f"theta_{n}_deg": math.degrees(v) for n, v in thetas.items()},
                                  "K_I": tip.K_I, "K_II": tip.K_II})
             inserted.append(f"{i}:{e}")
-            phi = tip.direction + th
-            grown = new_cracks[i].extended(e, da, phi)
+            grown = new_cracks[i].extended(e, da, tip.direction + laid.laid)
             pos, _ = grown.path.tip(e)
             if not domain.contains(pos[None])[0] or float(domain.distance_to_boundary(pos[None])[0]) < 0.5 * da:
                 name, _ = domain.nearest_boundary(pos)

@@ -8,6 +8,7 @@ import numpy as np
 
 from .base import RUN_OPTIONS, GrowthCriteriaOptions, RunResult, option
 from ..cohesive.model import CohesiveModel
+from ..fracture.kink_control import KINK_CONTROLS
 
 __all__ = ["CohesiveOptions", "CohesiveResult"]
 
@@ -43,6 +44,9 @@ class CohesiveOptions(GrowthCriteriaOptions):
     stabilization_span: float = option(1.0, gt=0.0)
     predictor: str = option("secant", choices=("none", "secant"))
     backoff: bool = option(True)
+    kink_control: str = option("criterion", choices=KINK_CONTROLS, doc="how much of the criterion's kink is "
+                               "laid: criterion (all of it) or secant (the root of the secant on local "
+                               "symmetry through the tip's last two onsets)")
 
 
 @dataclass

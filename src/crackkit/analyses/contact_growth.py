@@ -111,11 +111,12 @@ from ..contact.solver import ContactIncrements, ContactModel, event_jump, newton
 from ..fracture.criteria import kink, make_criteria
 from ..nonlinear import LoadStepper, NonlinearSolverError, Redo, StepResult
 from ..fracture.increment import crack_increment
+from ..fracture.kink_control import make_kink_control
 from .contact_growth_options import ContactGrowthOptions, ContactGrowthResult
 from .contact_growth_output import FieldRecorder, finish_contact_growth, stop_location, tip_columns
 from .contact_growth_stepper import _Stepper
 from .contact_growth_tip import (FitFailed, body_criticality, body_fields, body_tip_state, contact_distance,
-                                 loaded_length, read_tip)
+                                 kinks_at_new_tips, loaded_length, read_tip)
 from .contact_growth_transfer import _same_mesh, _same_surface, transfer_state  # noqa: F401 (re-exported)
 
 __all__ = ["ContactGrowthResult", "ContactGrowthOptions", "grow_contact", "body_criticality", "body_tip_state",
@@ -130,7 +131,7 @@ def grow_contact(problem: Any, *, out: str | Path | None = None, progress: Calla
                  backoff: bool = True, max_insertions_per_load: int = 20, plots: bool = True,
                  sif_method: str = "fit", radii: tuple[float, float] | None = None,
                  tip_reading: str | None = None, strain_limit: float = 0.05, fields: bool = True,
-                 fields_every: int = 1, **ignored: Any) -> ContactGrowthResult:
+                 fields_every: int = 1, kink_control: str | None = None, **ignored: Any) -> ContactGrowthResult:
     """Push a contact problem through its schedule, growing its cohesive cracks by insertion.
 
     Parameters
@@ -197,6 +198,13 @@ def grow_contact(problem: Any, *, out: str | Path | None = None, progress: Calla
     fields_every : int
         With ``fields``: every ``fields_every``-th converged step (the start, the insertions and the
         last converged state always).
+    kink_control : {"criterion", "secant"}, optional
+        How much of the criterion's kink is laid (:mod:`crackkit.fracture.kink_control`; default the
+        problem's parameter ``kink_control`` if it has one, else ``"criterion"``): the criterion's, or
+        the root of the secant through the last two onsets of the tip (``"secant"``: for a load that
+        turns the crack back between insertions, such as a tool following the tip). Every kink records
+        the criterion's (``theta_<criterion>_deg``), the laid one (``theta_deg``) and the response
+        ``kink_k``.
 
     Returns
     -------
@@ -205,13 +213,15 @@ def grow_contact(problem: Any, *, out: str | Path | None = None, progress: Calla
     require(problem, ContactGrowthProblem, "contact-growth")
     if tip_reading is None:  # the problem's own reading, validated with the run's options
         tip_reading = dict(problem.params).get("tip_reading")
+    if kink_control is None:
+        kink_control = dict(problem.params).get("kink_control") or "criterion"
     opts = ContactGrowthOptions.from_options({
         "criterion": criterion, "criteria": criteria, "criterion_parameters": criterion_parameters, "da": da,
         "insertions": insertions, "r_c": r_c, "steps": steps, "max_iter": max_iter, "rtol": rtol,
         "backend": backend, "event_tol": event_tol, "event_fraction": event_fraction, "backoff": backoff,
         "max_insertions_per_load": max_insertions_per_load, "plots": plots, "sif_method": sif_method,
         "radii": radii, "tip_reading": tip_reading, "strain_limit": strain_limit, "fields": fields,
-        "fields_every": fields_every, **ignored})
+        "fields_every": fields_every, "kink_control": kink_control, **ignored})
     criterion, criterion_parameters, steps = opts.criterion, opts.criterion_parameters, opts.steps
     max_iter, rtol, backend, event_tol = opts.max_iter, opts.rtol, opts.backend, opts.event_tol
     event_fraction, backoff, max_insertions_per_load = opts.event_fraction, opts.backoff, opts.max_insertions_per_load
@@ -260,6 +270,7 @@ def grow_contact(problem: Any, *, out: str | Path | None = None, progress: Calla
     except ProblemError:  # no body outline (the Problem default): the run does not stop at the boundary
         domain = None
     names = list(opts.criteria)
+    kink_rule = make_kink_control(opts.kink_control)
     result = ContactGrowthResult(criterion, tuple(names), da, r_c, sif_method=sif_method, tip_reading=reading,
                                  problem=problem.name, parameters=params)
     if body.large_deformation:
@@ -323,11 +334,24 @@ def grow_contact(problem: Any, *, out: str | Path | None = None, progress: Calla
         counters["row"] += 1
         return r
 
+    def kink_after(m: ContactModel, x: np.ndarray, grown_ends: list[tuple[int, int, int]]) -> None:
+        """Record the driving criterion's kink at each new tip in equilibrium (``theta_after_deg``)."""
+        i, b = body_of(m)
+        tips = [(cracks[k].path, e, b.interfaces[k]) for k, e, _ in grown_ends]
+        after = kinks_at_new_tips(m, i, b, x[m.mb.offsets[i]:m.mb.offsets[i + 1]], tips,
+                                  criterion=crits[criterion], sif_method=sif_method, radii=radii, domain=domain,
+                                  strain_limit=opts.strain_limit, zone=reading == "zone")
+        for (_, _, j), (theta, why) in zip(grown_ends, after):
+            result.kinks[j]["theta_after_deg"] = math.degrees(theta)
+            if why:
+                result.kinks[j]["theta_after_failed"] = why
+
     def insert(m: ContactModel, x: np.ndarray, t: float) -> tuple[ContactModel, np.ndarray, float, int]:
         """One round of insertions at the critical ends; the re-equilibrated model, state and ``t``."""
         i, b = body_of(m)
         u_b = x[m.mb.offsets[i]:m.mb.offsets[i + 1]]
         pre = body_fields(b, u_b)
+        grown_ends: list[tuple[int, int, int]] = []  # (crack, end, its record in result.kinks)
         for k, e in ends(m):
             if body_criticality(b.interfaces[k], e) < 1.0:
                 continue
@@ -341,10 +365,11 @@ def grow_contact(problem: Any, *, out: str | Path | None = None, progress: Calla
             th = thetas[criterion]
             if not math.isfinite(th):
                 raise Stop(f"the criterion {criterion!r} gave no direction at the tip of crack {k} (end {e})")
+            laid = kink_rule.step((k, e), tip.direction, th)
             last_theta.update(thetas)
             result.kinks.append({"row": counters["row"], "t": t, "crack": k, "end": e, "x": tip.position[0],
                                  "y": tip.position[1], "direction_deg": math.degrees(tip.direction),
-                                 "theta_deg": math.degrees(th), "reading": reading,
+                                 "theta_deg": math.degrees(laid.laid), "kink_k": laid.k, "reading": reading,
                                  f"theta_{reading}_deg": math.degrees(th),
                                  **{f"theta_{r}_deg": math.degrees(v) for r, v in alt.items()},
                                  **{f"theta_{n}_deg": math.degrees(v) for n, v in thetas.items()},
@@ -355,12 +380,13 @@ def grow_contact(problem: Any, *, out: str | Path | None = None, progress: Calla
             elif reading != "zone" and fit.get("trusted") is False:
                 result.notes.append(f"insertion {counters['insertions'] + 1} (t = {t:.6g}): the tip's K is from "
                                     f"a fit that cannot be vouched for ({fit.get('untrusted_why')})")
-            grown = cracks[k].extended(e, da, tip.direction + th)
+            grown = cracks[k].extended(e, da, tip.direction + laid.laid)
             pos, _ = grown.path.tip(e)
             if domain is not None and (not domain.contains(pos[None])[0]
                                        or float(domain.distance_to_boundary(pos[None])[0]) < 0.5 * da):
                 raise Stop(f"the cohesive tip reached the boundary {domain.nearest_boundary(pos)[0]!r}")
             cracks[k] = grown
+            grown_ends.append((k, e, len(result.kinks) - 1))
         try:
             st = problem.contact_setup(cracks)
         except GeometryError as exc:
@@ -380,6 +406,7 @@ def grow_contact(problem: Any, *, out: str | Path | None = None, progress: Calla
                 break
         if not ok:
             raise Stop(f"equilibrium could not be restored after an insertion at t = {t:.6g}: {why}")
+        kink_after(new, x_a, grown_ends)
         old_state = stepper.state
         stepper.restart(new, x_a, t_eq)  # evaluates the contact points of x_a
         e = stepper.commit(x_a, t_eq)

@@ -13,6 +13,7 @@ import numpy as np
 from .base import RUN_OPTIONS, GrowthCriteriaOptions, RunResult, option
 from ..errors import ParameterError
 from ..contact.solver import ContactModel
+from ..fracture.kink_control import KINK_CONTROLS
 
 __all__ = ["ContactGrowthResult", "ContactGrowthOptions", "TIP_READINGS"]
 
@@ -97,6 +98,9 @@ class ContactGrowthOptions(GrowthCriteriaOptions):
                                      "the fit) or zone (K of the cohesive tractions)")
     strain_limit: float = option(0.05, gt=0.0, doc="finite strain: largest |Grad u| in the Williams fit's ring")
     fields: bool = option(True, doc="write the VTU series of every body (fields/step_NNNN.vtu, fields.vtu.series)")
+    kink_control: str = option("criterion", choices=KINK_CONTROLS, doc="how much of the criterion's kink is "
+                               "laid: criterion (all of it) or secant (the root of the secant on local "
+                               "symmetry through the tip's last two onsets)")
     fields_every: int = option(1, ge=1, doc="VTU of every n-th converged step (the start, the insertions and the "
                                "last state always)")
 

@@ -24,7 +24,7 @@ from typing import Any
 import numpy as np
 import skfem
 
-from ..errors import ParameterError
+from ..errors import CrackkitError, ParameterError
 from ..contact.solver import ContactModel
 from ..cohesive.insertion import leading_criticality
 from ..fem.fields import FiniteStrainSampler, nodal_gradient, nodal_stress
@@ -36,7 +36,8 @@ from ..fracture.tipstate import TipK, fit_radii, fit_trusted, tip_info, tip_k, t
 from ..fracture.zone_k import ZoneK
 
 __all__ = ["body_criticality", "body_tip_state", "loaded_length", "contact_distance", "body_fields",
-           "small_strain_ring", "body_zone_k", "body_residual_k", "zone_trusted", "read_tip", "FitFailed"]
+           "small_strain_ring", "body_zone_k", "body_residual_k", "zone_trusted", "read_tip", "kinks_at_new_tips",
+           "FitFailed"]
 
 #: Growth factor of ``r_in`` per trial of :func:`small_strain_ring`.
 RING_GROWTH = 1.25
@@ -364,3 +365,40 @@ def read_tip(model: ContactModel, body_index: int, body: Any, u_body: np.ndarray
         tip = dataclasses.replace(tip, K_I=zk.K_I + rk.K_I, K_II=zk.K_II + rk.K_II, J=None, T=None)
     thetas = {n: kink(c, tip) for n, c in criteria.items()}
     return tip, thetas, alt, fit
+
+
+def kinks_at_new_tips(model: ContactModel, body_index: int, body: Any, u_body: np.ndarray, tips: list, *,
+                      criterion: Any, sif_method: str, radii: tuple[float, float] | None, domain: Any,
+                      strain_limit: float, zone: bool) -> list[tuple[float, str]]:
+    """The driving criterion's kink at tips just inserted, in the re-equilibrated state (a record).
+
+    Zero on a path that keeps local symmetry: what a segment leaves at its own end, before the load
+    changes it. A reading that fails gives ``nan`` and the reason (the run does not depend on it).
+
+    Parameters
+    ----------
+    model, body_index, body, u_body
+        As for :func:`read_tip`.
+    tips : list of (CrackPath, int, BodyCohesive)
+        The path, end and cohesive interface of every new tip.
+    criterion
+        The driving criterion.
+    sif_method, radii, domain, strain_limit, zone
+        As for :func:`read_tip`.
+
+    Returns
+    -------
+    list of (float, str)
+        The kink (rad) and ``""``, or ``nan`` and why the reading failed.
+    """
+    fields = body_fields(body, u_body)
+    out = []
+    for path, end, ci in tips:
+        try:
+            _, th, _, _ = read_tip(model, body_index, body, u_body, path, end, ci, criteria={"driving": criterion},
+                                   others={}, sif_method=sif_method, radii=radii, domain=domain,
+                                   strain_limit=strain_limit, pre=fields, fit_required=False, zone=zone)
+            out.append((float(th["driving"]), ""))
+        except (ArithmeticError, ValueError, CrackkitError) as exc:
+            out.append((math.nan, str(exc)))
+    return out

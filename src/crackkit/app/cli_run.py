@@ -78,8 +78,8 @@ def steps_text(summary: dict) -> str:
 def _options(args, cfg: dict) -> dict:
     """Merge config and flags (flags win) into keyword arguments of :func:`crackkit.api.run`."""
     kw = {}
-    for key in ("criterion", "da", "da_relative", "adaptive", "corrector", "steps", "max_length", "solver",
-                "sif_method", "sif_radius", "fields"):
+    for key in ("criterion", "da", "da_relative", "adaptive", "corrector", "kink_control", "steps", "max_length",
+                "solver", "sif_method", "sif_radius", "fields"):
         if key in cfg:
             kw[key] = cfg[key]
     crits = cfg.get("criteria")
@@ -94,7 +94,7 @@ def _options(args, cfg: dict) -> dict:
         kw["criterion"] = args.criterion
     if getattr(args, "criteria", None):
         kw["criteria"] = tuple(c for c in args.criteria.split(",") if c)
-    for flag in ("da", "steps", "solver"):
+    for flag in ("da", "steps", "solver", "kink_control"):
         v = getattr(args, flag, None)
         if v is not None:
             kw[flag] = v
@@ -253,6 +253,9 @@ def add_run_commands(sub) -> None:
                                                   "for LEFM growth, the problem's own count otherwise)")
         sp.add_argument("--corrector", action="store_true", help="predictor-corrector kink")
         sp.add_argument("--adaptive", action="store_true", help="smaller steps where the path turns")
+        sp.add_argument("--kink-control", choices=("criterion", "secant"),
+                        help="cohesive insertion: lay the criterion's kink, or the root of the secant on local "
+                             "symmetry through the tip's last two onsets (default: the problem's, else criterion)")
         sp.add_argument("--set", action="append", metavar="KEY=VALUE",
                         help="a problem parameter, repeatable (default: the problem's defaults; see "
                              "'crackkit show PROBLEM')")

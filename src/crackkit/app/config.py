@@ -23,6 +23,8 @@ CONFIG_KEYS = {
     "da_relative": "true: da is a fraction of the specimen size",
     "adaptive": "true: smaller increments where the path turns",
     "corrector": "true: predictor-corrector kink (re-evaluated at the mid-step)",
+    "kink_control": "cohesive insertion: criterion (lay the criterion's kink) or secant (the root of the secant "
+                    "on local symmetry through the tip's last two onsets)",
     "steps": "maximum number of growth steps",
     "max_length": "maximum crack length",
     "out": "output folder",

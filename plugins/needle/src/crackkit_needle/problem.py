@@ -116,6 +116,10 @@ class Needle(Problem):
                              "between the tip and the apex needed), williams (K of the Williams fit, squeezed by "
                              "the apex) or energy (the sampled fields at r_c, as the paper does)",
                              choices=("williams", "energy", "zone")),
+        "kink_control": Param("secant", "how much of the criterion's kink an insertion lays: secant (the root of "
+                              "the secant on local symmetry through the tip's last two onsets: the apex, just "
+                              "behind the tip, turns a segment laid at an angle back, and laying the whole kink "
+                              "over-corrects) or criterion (all of it)", choices=("secant", "criterion")),
         "h_tip": Param(None, "element size at the cohesive tip (auto: h_crack)", gt=0.0, kind="float", optional=True),
         "tip_disc": Param(None, "radius of the refined disc around the cohesive tip (auto: 4 h_crack)", gt=0.0,
                           kind="float", optional=True),
