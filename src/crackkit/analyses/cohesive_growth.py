@@ -166,6 +166,7 @@ def run_cohesive(problem: Any, *, out: str | Path | None = None, progress: Calla
     crit_names = list(opts.criteria)
     last_theta = {n: math.nan for n in crit_names}
     kink_rule = make_kink_control(opts.kink_control)
+    last_laid = {"theta": math.nan}  # the kink laid at the last insertion
     last_K = (math.nan, math.nan)
     inserted: list[str] = []
     counters = {"step": 0, "increments": 0, "insertions": 0, "cutbacks": 0}
@@ -202,7 +203,7 @@ def run_cohesive(problem: Any, *, out: str | Path | None = None, progress: Calla
              "crack_length": cm["crack_length"], "cz_length": cm["cz_length"],
              "broken_length": cm["broken_length"], "broken_dissipation": cm["broken_dissipation"],
              "front_x": cm["front_x"], "front_y": cm["front_y"], "tip_x": tip[0], "tip_y": tip[1],
-             "theta_deg": math.degrees(last_theta.get(opts.criterion, math.nan)),
+             "theta_deg": math.degrees(last_laid["theta"]),
              **{f"theta_{n}_deg": math.degrees(last_theta.get(n, math.nan)) for n in crit_names},
              "K_I": last_K[0], "K_II": last_K[1], "inserted": ";".join(inserted) if event == "insertion" else "",
              "iterations": iterations,
@@ -284,6 +285,7 @@ def run_cohesive(problem: Any, *, out: str | Path | None = None, progress: Calla
                 raise Stop(f"the criterion {opts.criterion!r} gave no direction at the tip of crack {i} "
                             f"(end {e})")
             laid = kink_rule.step((i, e), tip.direction, th)
+            last_laid["theta"] = laid.laid
             last_theta.update(thetas)
             last_K = (tip.K_I, tip.K_II)
             result.kinks.append({"step": counters["step"], "lam": lam, "crack": i, "end": e,

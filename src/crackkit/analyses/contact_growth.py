@@ -271,6 +271,7 @@ def grow_contact(problem: Any, *, out: str | Path | None = None, progress: Calla
         domain = None
     names = list(opts.criteria)
     kink_rule = make_kink_control(opts.kink_control)
+    last_laid = {"theta": math.nan}  # the kink laid at the last insertion
     result = ContactGrowthResult(criterion, tuple(names), da, r_c, sif_method=sif_method, tip_reading=reading,
                                  problem=problem.name, parameters=params)
     if body.large_deformation:
@@ -319,7 +320,7 @@ def grow_contact(problem: Any, *, out: str | Path | None = None, progress: Calla
              "crack_length": float(sum(c.path.length for c in cracks)),
              "broken_length": float(problem.broken_length(b)),
              "leading_criticality": critical(m), "tip_x": float(tip[0]), "tip_y": float(tip[1]),
-             "theta_deg": math.degrees(last_theta.get(criterion, math.nan)),
+             "theta_deg": math.degrees(last_laid["theta"]),
              **{f"theta_{n}_deg": math.degrees(last_theta.get(n, math.nan)) for n in names},
              **tip_columns(result.kinks),
              "iterations": its, "cutbacks": counters["cutbacks"], "insertions": counters["insertions"],
@@ -366,6 +367,7 @@ def grow_contact(problem: Any, *, out: str | Path | None = None, progress: Calla
             if not math.isfinite(th):
                 raise Stop(f"the criterion {criterion!r} gave no direction at the tip of crack {k} (end {e})")
             laid = kink_rule.step((k, e), tip.direction, th)
+            last_laid["theta"] = laid.laid
             last_theta.update(thetas)
             result.kinks.append({"row": counters["row"], "t": t, "crack": k, "end": e, "x": tip.position[0],
                                  "y": tip.position[1], "direction_deg": math.degrees(tip.direction),
