@@ -214,7 +214,7 @@ def grow_contact(problem: Any, *, out: str | Path | None = None, progress: Calla
     if tip_reading is None:  # the problem's own reading, validated with the run's options
         tip_reading = dict(problem.params).get("tip_reading")
     if kink_control is None:
-        kink_control = dict(problem.params).get("kink_control") or "criterion"
+        kink_control = dict(problem.params).get("kink_control")
     opts = ContactGrowthOptions.from_options({
         "criterion": criterion, "criteria": criteria, "criterion_parameters": criterion_parameters, "da": da,
         "insertions": insertions, "r_c": r_c, "steps": steps, "max_iter": max_iter, "rtol": rtol,

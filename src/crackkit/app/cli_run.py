@@ -12,6 +12,7 @@ from ..validate import boolean
 from ..io.runfiles import check_out, summary_on_stop
 from ..analyses.base import analysis_for
 from ..analyses.lefm_growth import GrowthOptions
+from ..fracture.kink_control import KINK_CONTROLS
 from .sweep import sweep
 
 
@@ -253,7 +254,7 @@ def add_run_commands(sub) -> None:
                                                   "for LEFM growth, the problem's own count otherwise)")
         sp.add_argument("--corrector", action="store_true", help="predictor-corrector kink")
         sp.add_argument("--adaptive", action="store_true", help="smaller steps where the path turns")
-        sp.add_argument("--kink-control", choices=("criterion", "secant"),
+        sp.add_argument("--kink-control", choices=KINK_CONTROLS,
                         help="cohesive insertion: lay the criterion's kink, or the root of the secant on local "
                              "symmetry through the tip's last two onsets (default: the problem's, else criterion)")
         sp.add_argument("--set", action="append", metavar="KEY=VALUE",

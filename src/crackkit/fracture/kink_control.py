@@ -98,11 +98,9 @@ class SecantKink:
         prev = self._last.get(tip)
         if prev is not None:
             k = prev["k"]
-            if prev["direction"] is not None:
-                turn = _wrap(direction - prev["direction"])
-                if abs(turn) >= self.min_turn:
-                    k = -(theta - prev["theta"]) / turn
-                    k = min(max(k, 1.0), self.k_max)
+            turn = _wrap(direction - prev["direction"])
+            if abs(turn) >= self.min_turn:
+                k = min(max(-(theta - prev["theta"]) / turn, 1.0), self.k_max)
         laid = theta / k
         self._last[tip] = {"direction": direction, "theta": theta, "k": k}
         return KinkStep(theta, laid, k)

@@ -14,6 +14,7 @@ import math
 
 import numpy as np
 from crackkit.errors import ParameterError
+from crackkit.fracture.kink_control import KINK_CONTROLS
 from crackkit.problems.base import Param, Problem
 
 from .geometry import GelBlock, NeedleGeometry, bevel_length
@@ -119,7 +120,7 @@ class Needle(Problem):
         "kink_control": Param("secant", "how much of the criterion's kink an insertion lays: secant (the root of "
                               "the secant on local symmetry through the tip's last two onsets: the apex, just "
                               "behind the tip, turns a segment laid at an angle back, and laying the whole kink "
-                              "over-corrects) or criterion (all of it)", choices=("secant", "criterion")),
+                              "over-corrects) or criterion (all of it)", choices=KINK_CONTROLS),
         "h_tip": Param(None, "element size at the cohesive tip (auto: h_crack)", gt=0.0, kind="float", optional=True),
         "tip_disc": Param(None, "radius of the refined disc around the cohesive tip (auto: 4 h_crack)", gt=0.0,
                           kind="float", optional=True),
