@@ -18,6 +18,14 @@ from .smoothing import hermite_control
 __all__ = ["PenaltyKernel"]
 
 
+def _transpose_apply(M: np.ndarray, v: np.ndarray) -> np.ndarray:
+    """``M_c^T v`` ``(n, c, 2)`` of 2 x 2 blocks ``M`` ``(n, c, 2, 2)`` and vectors ``v`` ``(n, 2)``.
+
+    Written out (the ``einsum`` of the same contraction is several times slower on complex input).
+    """
+    return M[:, :, 0, :] * v[:, None, 0, None] + M[:, :, 1, :] * v[:, None, 1, None]
+
+
 class PenaltyKernel:
     """Local residual, tangent and point values of a contact pair (a mixin of
     :class:`~crackkit.contact.segment.ContactPair`)."""
@@ -78,7 +86,7 @@ class PenaltyKernel:
               + (phi * pts.w)[:, None, None] * dN[:, :, None] * (a / j[:, None])[:, None, :])
         if smooth:
             M = Mfun(eta)
-            rm = np.einsum("ncij,ni->ncj", M, (p * wj)[:, None] * n)
+            rm = _transpose_apply(M, (p * wj)[:, None] * n)
         else:
             rm = (p * wj)[:, None, None] * Nm[:, :, None] * n[:, None, :]
         extra = {}
@@ -96,7 +104,7 @@ class PenaltyKernel:
             dg = np.where(fric_ok, dg, 0.0)
             rs = rs + (tau * wj)[:, None, None] * N[:, :, None] * t[:, None, :]
             if smooth:
-                rm = rm - np.einsum("ncij,ni->ncj", M, (tau * wj)[:, None] * t)
+                rm = rm - _transpose_apply(M, (tau * wj)[:, None] * t)
             else:
                 rm = rm - (tau * wj)[:, None, None] * Nm[:, :, None] * t[:, None, :]
             extra = {"tau": tau, "slip": slip & fric_ok, "dg": dg, "S": S, "stretch": stretch}

@@ -17,7 +17,7 @@ from typing import Callable
 import numpy as np
 from scipy.spatial import cKDTree
 
-from .shape import shape
+from .shape import row_dot, shape
 from .smoothing import topology
 
 __all__ = ["shape", "facet_boxes", "master_boxes", "candidate_pairs", "project", "segment_breaks", "SearchHit",
@@ -90,8 +90,8 @@ def project(p: np.ndarray, xf: np.ndarray, eta0: np.ndarray | None = None, iters
     if basis is None and nn == 2:
         a, b = xf[:, 0], xf[:, 1]
         d = b - a
-        num = np.einsum("ij,ij->i", p - 0.5 * (a + b), d)
-        return 2.0 * num / np.einsum("ij,ij->i", d, d)
+        num = row_dot(p - 0.5 * (a + b), d)
+        return 2.0 * num / row_dot(d, d)
     guarded = basis is not None
     if basis is None:
         def basis(e):
@@ -104,19 +104,21 @@ def project(p: np.ndarray, xf: np.ndarray, eta0: np.ndarray | None = None, iters
         eta = np.zeros(len(p))
     if np.iscomplexobj(p) and not np.iscomplexobj(eta):
         eta = eta.astype(complex)
+    if not (np.iscomplexobj(eta) or np.iscomplexobj(xf)):
+        # real: iterate only the points still moving; a point whose step falls below 1e-14 (or
+        # that is held at the clip bound) has converged and leaves the iteration
+        act = np.arange(len(eta))
+        pa, xa, ea = p, xf, eta
+        for _ in range(iters):
+            new = np.clip(ea - _newton_step(pa, xa, ea, basis, guarded), -clip, clip)
+            moving = np.abs(new - ea) >= 1e-14   # (before the update: ``ea`` may be a view of ``eta``)
+            eta[act] = new
+            if not np.any(moving):
+                break
+            act, pa, xa, ea = act[moving], pa[moving], xa[moving], new[moving]
+        return eta
     for _ in range(iters):
-        N, dN, d2 = basis(eta)
-        x = np.einsum("na,naj->nj", N, xf)
-        t = np.einsum("na,naj->nj", dN, xf)
-        c = np.einsum("na,naj->nj", d2, xf)
-        r = p - x
-        f = np.einsum("nj,nj->n", r, t)
-        tt = np.einsum("nj,nj->n", t, t)
-        df = -tt + np.einsum("nj,nj->n", r, c)
-        if guarded and not np.iscomplexobj(df):
-            df = np.where(df < -0.1 * tt, df, -tt)
-        df = np.where(np.abs(df) > 1e-300, df, -1.0)
-        step = f / df
+        step = _newton_step(p, xf, eta, basis, guarded)
         if not np.iscomplexobj(eta):
             new = np.clip(eta - step, -clip, clip)
             moved = new - eta   # a point held at the clip bound does not move: converged there
@@ -128,14 +130,30 @@ def project(p: np.ndarray, xf: np.ndarray, eta0: np.ndarray | None = None, iters
     return eta
 
 
+def _newton_step(p: np.ndarray, xf: np.ndarray, eta: np.ndarray, basis: Callable, guarded: bool) -> np.ndarray:
+    """Newton step ``f / f'`` of ``f(eta) = (p - x(eta)) . x'(eta)`` (see :func:`project`)."""
+    N, dN, d2 = basis(eta)
+    x = np.einsum("na,naj->nj", N, xf)
+    t = np.einsum("na,naj->nj", dN, xf)
+    c = np.einsum("na,naj->nj", d2, xf)
+    r = p - x
+    f = row_dot(r, t)
+    tt = row_dot(t, t)
+    df = -tt + row_dot(r, c)
+    if guarded and not np.iscomplexobj(df):
+        df = np.where(df < -0.1 * tt, df, -tt)
+    df = np.where(np.abs(df) > 1e-300, df, -1.0)
+    return f / df
+
+
 def _frame(xf: np.ndarray, eta: np.ndarray, basis: Callable | None = None):
     """Point, tangent ``x'``, unit tangent and outward (right-hand) unit normal on facets."""
     N, dN, _ = shape(xf.shape[1], eta) if basis is None else basis(eta)
     x = np.einsum("na,naj->nj", N, xf)
     tau = np.einsum("na,naj->nj", dN, xf)
-    l = np.sqrt(np.einsum("nj,nj->n", tau, tau))
-    t = tau / l[:, None]
-    n = np.stack([t[:, 1], -t[:, 0]], axis=1)
+    t = tau / np.sqrt(row_dot(tau, tau))[:, None]
+    n = np.empty_like(t)
+    n[:, 0], n[:, 1] = t[:, 1], -t[:, 0]
     return x, tau, t, n
 
 
@@ -334,7 +352,7 @@ def inside_test(ps: np.ndarray, xm: np.ndarray, nn: int, facet: np.ndarray, eta:
         _, _, _, n_nb = _frame(xm[nb[k]], -end[k].astype(float), basis)
         pn[k] = n[k] + n_nb
     rel = ps[i] - x
-    s = np.einsum("nj,nj->n", rel, pn)
+    s = row_dot(rel, pn)
     d = np.linalg.norm(rel, axis=1)
     pl = np.linalg.norm(pn, axis=1)
     decided = (nb >= 0) & (pl > 1e-6)
@@ -412,12 +430,12 @@ def closest_master(ps: np.ndarray, ns: np.ndarray, owner: np.ndarray, xm: np.nda
     if len(pt):
         x, _, _, n = _frame(xm[m], eta, basis)
         rel = ps[pt] - x
-        g = np.einsum("nj,nj->n", rel, n)
+        g = row_dot(rel, n)
         dist = np.linalg.norm(rel, axis=1)
         over = np.maximum(np.abs(eta) - 1.0, 0.0)
         band = PREFER_ETA_TOL if prefer_tol is None else prefer_tol
         tol = eta_tol if prefer is None else np.where(m == prefer[pt], max(band, eta_tol), eta_tol)
-        ok = (over <= tol) & (dist <= reach) & (np.einsum("nj,nj->n", ns[pt], n) <= cos_max)
+        ok = (over <= tol) & (dist <= reach) & (row_dot(ns[pt], n) <= cos_max)
         if np.any(ok):
             pt_o, m_o, eta_o, g_o, dist_o = pt[ok], m[ok], eta[ok], g[ok], dist[ok]
             other = np.ones(len(pt_o), bool) if prefer is None else (m_o != prefer[pt_o])

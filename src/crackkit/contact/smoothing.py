@@ -35,11 +35,12 @@ facet), from which the master forces ``M_c^T F`` follow exactly.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Callable
 
 import numpy as np
 from scipy.spatial import cKDTree
 
-from .shape import shape
+from .shape import fill_shape, row_dot, shape
 
 __all__ = ["SMOOTHING", "Topology", "topology", "correction_basis", "full_basis", "hermite_control",
            "patch_nodes", "curve"]
@@ -75,10 +76,21 @@ class Topology:
         return self.w_next > 0
 
 
+#: ``dN/dxi`` of the facet shape functions at its ends, ``[xi = -1, xi = +1]``, per ``nn``
+_END_DN = {nn: shape(nn, np.array([-1.0, 1.0]))[1] for nn in (2, 3)}
+
+
+def _combine(w: np.ndarray, X: np.ndarray) -> np.ndarray:
+    """``sum_a w_a X[:, a]`` for constant weights ``w`` (nn,) and nodes ``X`` (n, nn, 2)."""
+    out = w[0] * X[:, 0]
+    for a in range(1, len(w)):
+        out = out + w[a] * X[:, a]
+    return out
+
+
 def _end_tangents(X: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    nn = X.shape[1]
-    _, dN, _ = shape(nn, np.array([-1.0, 1.0]))
-    return np.einsum("a,fai->fi", dN[0], X), np.einsum("a,fai->fi", dN[1], X)
+    dN = _END_DN[X.shape[1]]
+    return _combine(dN[0], X), _combine(dN[1], X)
 
 
 def topology(X: np.ndarray, verts: np.ndarray | None = None, L0: np.ndarray | None = None,
@@ -142,25 +154,48 @@ def correction_basis(nn: int, xi: np.ndarray) -> tuple[np.ndarray, np.ndarray, n
     ``B_S'(1) = 0``, ``B_E'(-1) = 0``, ``B_E'(1) = 1``.
     """
     x = np.asarray(xi)
+    B = np.empty(x.shape + (2,), np.result_type(x, 0.0))
+    dB, d2 = np.empty_like(B), np.empty_like(B)
+    _fill_correction(nn, x, B, dB, d2)
+    return B, dB, d2
+
+
+def _fill_correction(nn: int, x: np.ndarray, B: np.ndarray, dB: np.ndarray, d2: np.ndarray) -> None:
+    """Write ``B_S, B_E`` and their derivatives at ``x`` into ``(..., 2)`` arrays (or column slices).
+
+    The polynomials are evaluated in factored (Horner) form: products only, no
+    powers (``x**k`` is slow, on complex-step input most of all).
+    """
+    p, m = 1 + x, 1 - x
     if nn == 2:   # cubic Hermite end-derivative functions
-        B = [(1 - x - x**2 + x**3) / 4, -(1 + x - x**2 - x**3) / 4]
-        dB = [(-1 - 2 * x + 3 * x**2) / 4, -(1 - 2 * x - 3 * x**2) / 4]
-        d2 = [(-2 + 6 * x) / 4, (2 + 6 * x) / 4]
+        B[..., 0] = 0.25 * (m * m * p)                      # (1 - x - x^2 + x^3) / 4
+        B[..., 1] = -0.25 * (p * p * m)                     # -(1 + x - x^2 - x^3) / 4
+        dB[..., 0] = -0.25 * ((3 * x + 1) * m)              # (-1 - 2x + 3x^2) / 4
+        dB[..., 1] = 0.25 * ((3 * x - 1) * p)               # -(1 - 2x - 3x^2) / 4
+        d2[..., 0] = 0.5 * (3 * x - 1)                      # (-2 + 6x) / 4
+        d2[..., 1] = 0.5 * (3 * x + 1)                      # (2 + 6x) / 4
     else:         # quartics vanishing at -1, 0, 1
-        B = [-(x - x**2 - x**3 + x**4) / 4, -(x + x**2 - x**3 - x**4) / 4]
-        dB = [-(1 - 2 * x - 3 * x**2 + 4 * x**3) / 4, -(1 + 2 * x - 3 * x**2 - 4 * x**3) / 4]
-        d2 = [-(-2 - 6 * x + 12 * x**2) / 4, -(2 - 6 * x - 12 * x**2) / 4]
-    return np.stack(B, axis=-1), np.stack(dB, axis=-1), np.stack(d2, axis=-1)
+        B[..., 0] = -0.25 * (x * m * m * p)                 # -(x - x^2 - x^3 + x^4) / 4
+        B[..., 1] = -0.25 * (x * p * p * m)                 # -(x + x^2 - x^3 - x^4) / 4
+        dB[..., 0] = 0.25 * (((4 * x + 1) * x - 1) * m)     # -(1 - 2x - 3x^2 + 4x^3) / 4
+        dB[..., 1] = 0.25 * (((4 * x - 1) * x - 1) * p)     # -(1 + 2x - 3x^2 - 4x^3) / 4
+        d2[..., 0] = 0.5 * ((3 - 6 * x) * x + 1)            # -(-2 - 6x + 12x^2) / 4
+        d2[..., 1] = 0.5 * ((6 * x + 3) * x - 1)            # -(2 - 6x - 12x^2) / 4
 
 
-def full_basis(nn: int):
-    """The shape functions of the control array ``[nodes..., C_S, C_E]``: ``xi -> (N, dN, d2N)``."""
+def full_basis(nn: int) -> Callable[[np.ndarray], tuple[np.ndarray, np.ndarray, np.ndarray]]:
+    """The shape functions of the control array ``[nodes..., C_S, C_E]``: ``xi -> (N, dN, d2N)``.
+
+    Each is ``(..., nn + 2)``, real for real ``xi`` and complex for complex ``xi``.
+    """
     def basis(xi):
-        N, dN, d2 = shape(nn, xi)
-        B, dB, dB2 = correction_basis(nn, xi)
-        d2 = d2.astype(B.dtype) if np.iscomplexobj(B) else d2
-        return (np.concatenate([N, B], axis=-1), np.concatenate([dN, dB], axis=-1),
-                np.concatenate([d2, dB2], axis=-1))
+        xi = np.asarray(xi)
+        N = np.empty(xi.shape + (nn + 2,), np.result_type(xi, 0.0))
+        dN = np.empty_like(N)
+        d2 = np.zeros_like(N) if nn == 2 else np.empty_like(N)
+        fill_shape(nn, xi, N[..., :nn], dN[..., :nn], d2[..., :nn])
+        _fill_correction(nn, xi, N[..., nn:], dN[..., nn:], d2[..., nn:])
+        return N, dN, d2
     return basis
 
 
@@ -180,15 +215,27 @@ def patch_nodes(x: np.ndarray, topo: Topology, facets: np.ndarray, dofs: np.ndar
     return P, np.concatenate([dp, dofs[facets], dq], axis=1)
 
 
-def _unit(t):
-    l = np.sqrt(np.einsum("...i,...i->...", t, t))
+def _unit(t: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Unit vectors ``t / |t|`` and lengths ``|t|`` of ``(..., 2)`` vectors (complex-step safe)."""
+    l = np.sqrt(row_dot(t, t))
     return t / l[..., None], l
 
 
-def _dunit(u, l):
-    """Jacobian ``(I - u u^T) / l`` of ``t -> t / |t|``."""
-    eye = np.eye(2)
-    return (eye - u[..., :, None] * u[..., None, :]) / l[..., None, None]
+def _perp(u: np.ndarray) -> np.ndarray:
+    """``(n, 2)`` vectors turned by +90 degrees: for a unit ``u``, ``I - u u^T = perp(u) perp(u)^T``."""
+    out = np.empty_like(u)
+    out[:, 0], out[:, 1] = -u[:, 1], u[:, 0]
+    return out
+
+
+def _outer(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Outer products ``a b^T`` ``(n, 2, 2)`` of ``(n, 2)`` vectors."""
+    return a[:, :, None] * b[:, None, :]
+
+
+def _blocks(b: np.ndarray, w: np.ndarray, J: np.ndarray) -> np.ndarray:
+    """Blocks ``b w_a J`` ``(n, nn, 2, 2)``: per-point scalars ``b`` (n,), node weights ``w`` (nn,), ``J`` (n, 2, 2)."""
+    return (b[:, None] * w)[:, :, None, None] * J[:, None]
 
 
 def hermite_control(P: np.ndarray, nn: int, w_prev: np.ndarray, w_next: np.ndarray, jacobian: bool = False):
@@ -198,12 +245,12 @@ def hermite_control(P: np.ndarray, nn: int, w_prev: np.ndarray, w_next: np.ndarr
     a callable ``xi -> M`` with ``M[:, c] = d x(xi) / d P_c`` (the master forces
     are ``M_c^T F``).
     """
-    _, dN, _ = shape(nn, np.array([-1.0, 1.0]))
+    dN = _END_DN[nn]
     prev, fac, nxt = P[:, :nn], P[:, nn:2 * nn], P[:, 2 * nn:]
-    tP = np.einsum("a,nai->ni", dN[1], prev)
-    tS = np.einsum("a,nai->ni", dN[0], fac)
-    tE = np.einsum("a,nai->ni", dN[1], fac)
-    tN = np.einsum("a,nai->ni", dN[0], nxt)
+    tP = _combine(dN[1], prev)
+    tS = _combine(dN[0], fac)
+    tE = _combine(dN[1], fac)
+    tN = _combine(dN[0], nxt)
     uP, lP = _unit(tP)
     uS, lS = _unit(tS)
     uE, lE = _unit(tE)
@@ -211,34 +258,37 @@ def hermite_control(P: np.ndarray, nn: int, w_prev: np.ndarray, w_next: np.ndarr
     wp, wn = w_prev[:, None], w_next[:, None]
     dS, vS = _unit(wp * uP + (1 - wp) * uS)
     dE, vE = _unit(wn * uN + (1 - wn) * uE)
-    CS = lS[:, None] * dS - tS
-    CE = lE[:, None] * dE - tE
-    Y = np.concatenate([fac, CS[:, None], CE[:, None]], axis=1)
+    n = len(P)
+    Y = np.empty((n, nn + 2, 2), np.result_type(P, w_prev, w_next))
+    Y[:, :nn] = fac
+    Y[:, nn] = lS[:, None] * dS - tS       # C_S
+    Y[:, nn + 1] = lE[:, None] * dE - tE   # C_E
     if not jacobian:
         return Y
-    eye = np.eye(2)
-    DdS, DdE = _dunit(dS, vS), _dunit(dE, vE)
-    # d C_S / d t_S, d C_S / d t_P; d C_E / d t_E, d C_E / d t_N
-    JSs = (dS[:, :, None] * uS[:, None, :] + lS[:, None, None] * (1 - wp)[:, :, None] * DdS @ _dunit(uS, lS)
-           - eye)
-    JSp = lS[:, None, None] * wp[:, :, None] * DdS @ _dunit(uP, lP)
-    JEe = (dE[:, :, None] * uE[:, None, :] + lE[:, None, None] * (1 - wn)[:, :, None] * DdE @ _dunit(uE, lE)
-           - eye)
-    JEn = lE[:, None, None] * wn[:, :, None] * DdE @ _dunit(uN, lN)
-    n = len(P)
-    z = np.zeros((n, nn, 2, 2), dtype=JSs.dtype)
-    # d C / d P_c for the 3 nn patch nodes
-    JS = np.concatenate([dN[1][None, :, None, None] * JSp[:, None], dN[0][None, :, None, None] * JSs[:, None], z],
-                        axis=1)
-    JE = np.concatenate([z, dN[1][None, :, None, None] * JEe[:, None], dN[0][None, :, None, None] * JEn[:, None]],
-                        axis=1)
+    # d C_S / d t_S, d C_S / d t_P; d C_E / d t_E, d C_E / d t_N. The Jacobian of t -> t / |t| is
+    # (I - u u^T) / |t| = perp(u) perp(u)^T / |t|, so its products are rank one:
+    # l_S d(d_S)/d(t_S) = l_S (1 - w_S) (I - d_S d_S^T)(I - u_S u_S^T) / (v_S l_S)
+    #                   = (1 - w_S) (d_S . u_S) / v_S perp(d_S) perp(u_S)^T, and so on.
+    pS, pE = _perp(dS), _perp(dE)
+    JSs = _outer(dS, uS) + ((1 - w_prev) * row_dot(dS, uS) / vS)[:, None, None] * _outer(pS, _perp(uS))
+    JSp = (lS * w_prev * row_dot(dS, uP) / (vS * lP))[:, None, None] * _outer(pS, _perp(uP))
+    JEe = _outer(dE, uE) + ((1 - w_next) * row_dot(dE, uE) / vE)[:, None, None] * _outer(pE, _perp(uE))
+    JEn = (lE * w_next * row_dot(dE, uN) / (vE * lN))[:, None, None] * _outer(pE, _perp(uN))
+    for J in (JSs, JEe):   # the - t_S (- t_E) of C_S (C_E)
+        J[:, 0, 0] -= 1.0
+        J[:, 1, 1] -= 1.0
+    basis = full_basis(nn)
 
     def M(xi):
-        N, _, _ = shape(nn, xi)
-        B, _, _ = correction_basis(nn, xi)
-        out = B[:, 0, None, None, None] * JS + B[:, 1, None, None, None] * JE
-        out = out.astype(np.result_type(out, N))
-        out[:, nn:2 * nn] += N[:, :, None, None] * eye
+        N, _, _ = basis(xi)
+        BS, BE = N[:, nn], N[:, nn + 1]
+        out = np.empty((n, 3 * nn, 2, 2), np.result_type(N, JSs))
+        # C_S depends on the previous facet and the facet, C_E on the facet and the next one
+        out[:, :nn] = _blocks(BS, dN[1], JSp)
+        out[:, nn:2 * nn] = _blocks(BS, dN[0], JSs) + _blocks(BE, dN[1], JEe)
+        out[:, 2 * nn:] = _blocks(BE, dN[0], JEn)
+        out[:, nn:2 * nn, 0, 0] += N[:, :nn]   # + N_a I on the facet's own nodes
+        out[:, nn:2 * nn, 1, 1] += N[:, :nn]
         return out
 
     return Y, M
@@ -250,4 +300,6 @@ def curve(Y: np.ndarray, xi: np.ndarray, nn: int) -> tuple[np.ndarray, np.ndarra
     x = np.einsum("na,naj->nj", N, Y)
     tau = np.einsum("na,naj->nj", dN, Y)
     t, _ = _unit(tau)
-    return x, tau, np.stack([t[:, 1], -t[:, 0]], axis=1)
+    nrm = np.empty_like(t)
+    nrm[:, 0], nrm[:, 1] = t[:, 1], -t[:, 0]
+    return x, tau, nrm
