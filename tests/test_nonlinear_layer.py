@@ -138,6 +138,40 @@ def test_reducer_and_kept_factorisation_reuse_the_pattern():
     assert kept.current is None
 
 
+def _laplacian_with_couplings(n: int, pairs: list, seed: int) -> sp.csr_matrix:
+    """A 1D Laplacian (dominant diagonal) plus couplings ``(i, j)`` both ways: a contact-like change of pattern."""
+    rng = np.random.default_rng(seed)
+    A = sp.diags([-np.ones(n - 1), 4.0 * np.ones(n), -np.ones(n - 1)], [-1, 0, 1], format="lil")
+    for i, j in pairs:
+        A[i, j] = A[j, i] = -rng.uniform(0.1, 0.5)
+    return A.tocsr()
+
+
+@pytest.mark.parametrize("backend", ["superlu", "pardiso"])
+def test_the_pattern_union_keeps_the_analysis_and_the_solution(backend):
+    """Matrices whose patterns differ by a few couplings: embedded in the union of the patterns, they solve
+    exactly as on their own, and once the union holds them all each reuses the one analysis."""
+    from crackkit.linalg import available_backends
+
+    if backend not in available_backends():
+        pytest.skip("pypardiso/MKL not available")
+    n, b = 60, np.linspace(1.0, 2.0, 60)
+    mats = [_laplacian_with_couplings(n, pairs, k) for k, pairs in
+            enumerate([[(3, 40)], [(5, 30)], [(3, 40), (5, 30)], [(3, 40)], [(5, 30)]])]
+    kept = KeptFactorization()
+    for k, A in enumerate(mats):
+        x = kept.factor(A, backend=backend, symmetric=True).solve(b)
+        np.testing.assert_allclose(x, np.linalg.solve(A.toarray(), b), rtol=1e-12)
+        if backend == "pardiso" and k >= 3:                # the union holds both couplings since the second
+            assert kept.current.info["analysis_reused"]
+    assert kept._union.stats == {"embedded": 3, "grown": 1, "reset": 1}
+    # a much smaller pattern resets the union (its zeros would cost more than an analysis)
+    small = sp.diags([4.0 * np.ones(n)], [0], format="csr")
+    np.testing.assert_allclose(kept.factor(small, backend=backend, symmetric=True).solve(b), b / 4.0)
+    assert kept._union.stats["reset"] == 2
+    kept.close()
+
+
 def test_options_validate_the_new_settings():
     with pytest.raises(Exception):
         NewtonOptions(freeze_after=0)

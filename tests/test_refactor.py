@@ -110,16 +110,43 @@ def test_refactor_matches_a_fresh_factorisation(backend, kind, upper):
 
 
 @needs_pardiso
-def test_nonsymmetric_pardiso_is_analysed_again():
-    """mtype 11 computes matching and scaling from the values in its analysis: no reuse, still right."""
+def test_nonsymmetric_pardiso_reuses_its_analysis():
+    """mtype 11 keeps the matching and scaling of its analysis for new values of the pattern: still exact."""
     A = _spd()
     rng = np.random.default_rng(2)
     N = _same_pattern(A, A.data * rng.uniform(0.5, 1.5, A.nnz))   # not symmetric
     b = rng.standard_normal(A.shape[0])
     fac = factorize(A, "pardiso", symmetric=False)
     fac.refactor(N)
-    assert not fac.info["analysis_reused"] and fac.info["analyses"] == 2
+    assert fac.info["analysis_reused"] and fac.info["analyses"] == 1 and fac.info["refactorizations"] == 1
     assert np.linalg.norm(N @ fac.solve(b) - b) <= 1e-10 * np.linalg.norm(b)
+
+
+def _tridiagonal(n: int, diagonal: float) -> sp.csr_matrix:
+    """``tridiag(1, diagonal, -1)`` with its diagonal stored even when zero (the same pattern either way)."""
+    A = sp.diags([np.ones(n - 1), np.ones(n), -np.ones(n - 1)], [-1, 0, 1], format="csr")
+    A.data[A.indices == np.repeat(np.arange(n), np.diff(A.indptr))] = diagonal
+    return A
+
+
+@needs_pardiso
+def test_nonsymmetric_pardiso_analyses_again_when_the_kept_matching_fails():
+    """A kept matching that perturbs pivots of the new values is replaced by a fresh analysis.
+
+    The matrix analysed first has a dominant diagonal (matching: the identity); the next has a zero
+    diagonal (skew-symmetric, regular and well conditioned for even n, solvable only with pivots off
+    the diagonal), which the kept
+    matching leaves on zero pivots.
+    """
+    n = 200
+    A, Z = _tridiagonal(n, 4.0), _tridiagonal(n, 0.0)
+    b = np.random.default_rng(3).standard_normal(n)
+    assert factorize(Z, "pardiso", symmetric=False).info["perturbed_pivots"] == 0   # its own analysis
+    fac = factorize(A, "pardiso", symmetric=False)
+    fac.refactor(Z)
+    assert fac.info["stale_matchings"] == 1 and fac.info["analyses"] == 2 and not fac.info["analysis_reused"]
+    assert fac.info["perturbed_pivots"] == 0
+    assert np.linalg.norm(Z @ fac.solve(b) - b) <= 1e-10 * np.linalg.norm(b)
 
 
 # ----------------------------------------------------------------------------
@@ -387,7 +414,9 @@ class Alternating(PeelingChain):
 
 
 @pytest.mark.parametrize("backend", ALL)
-def test_a_changing_pattern_is_analysed_each_time(backend):
+def test_a_changing_pattern_is_absorbed_by_the_pattern_union(backend):
+    """The tangent's pattern alternates; embedded in the union of the patterns seen (KeptFactorization's
+    PatternUnion) it keeps one pattern: PARDISO analyses once, the solution is the fresh one's."""
     law = Bilinear(Gc=1.0, sigma_max=1.0, delta_0=0.02)
     out = {}
     for reuse, cls in ((False, PeelingChain), (True, Alternating)):
@@ -398,5 +427,8 @@ def test_a_changing_pattern_is_analysed_each_time(backend):
         out[reuse] = (st.u, dict(s.stats))
     np.testing.assert_allclose(out[True][0], out[False][0], rtol=0, atol=1e-12 * np.abs(out[False][0]).max())
     stats = out[True][1]
-    assert stats["factorizations"] >= 3 and stats["analyses"] == stats["factorizations"]
-    assert stats["refactorizations"] == 0
+    assert stats["factorizations"] >= 3
+    if backend == "pardiso":
+        assert stats["analyses"] == 1 and stats["refactorizations"] == stats["factorizations"] - 1
+    else:                                                  # splu takes no precomputed permutation
+        assert stats["analyses"] == stats["factorizations"]

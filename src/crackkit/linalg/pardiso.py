@@ -12,7 +12,11 @@ costs several times the solve time). Each factorisation owns its PARDISO
 handle, so several can coexist; the handle's memory is released by
 :meth:`~crackkit.linalg.factorization.Factorization.close` (also on garbage
 collection). A refactorisation of the same pattern runs phase 22 only (see
-:mod:`crackkit.linalg.factorization`).
+:mod:`crackkit.linalg.factorization`), for ``mtype=11`` too: its scaling and
+matching (``iparm[10]``, ``iparm[12]``) come from the values of the matrix
+analysed, and a refactorisation keeps them; if it then perturbs more pivots
+than that analysis did, the matrix is analysed afresh (``info["stale_matchings"]``
+counts those), so a kept matching never costs accuracy.
 """
 from __future__ import annotations
 
@@ -123,6 +127,8 @@ class PardisoFactorization(Factorization):
         self._iparm = np.zeros(64, dtype=np.int32)
         self._alive = False
         self._gather: np.ndarray | None = None
+        #: perturbed pivots of the last full analysis (a reuse that perturbs more is analysed again)
+        self._analysis_perturbed = 0
         self._refactor(A, False)
         # check="auto": a numerically singular matrix has round-off pivots, which
         # PARDISO perturbs (|pivot| < 1e-8 ||A||, iparm[9] = 8) and counts; without
@@ -147,13 +153,13 @@ class PardisoFactorization(Factorization):
         # stiffness matrices; measured in benchmarks/)
         self._iparm[7] = 0
 
-    def _reusable(self) -> bool:
-        """The analysis depends on the pattern only (no matching / scaling from the values)."""
-        return bool(self._alive and self._iparm[10] == 0 and self._iparm[12] == 0)
+    def _values_in_analysis(self) -> bool:
+        """The analysis took scaling / matching from the values (mtype 11's defaults), not the pattern only."""
+        return bool(self._iparm[10] != 0 or self._iparm[12] != 0)
 
     def _refactor(self, A: sp.csr_matrix, same_pattern: bool) -> None:
         t0 = time.perf_counter()
-        reuse = bool(same_pattern and self._reusable())
+        reuse = bool(same_pattern and self._alive)
         if reuse:
             # same pattern: new values into the arrays PARDISO knows, numerical factorisation only
             if self._gather is not None:
@@ -181,6 +187,15 @@ class PardisoFactorization(Factorization):
             phase = 12
         t1 = time.perf_counter()
         self._call(phase, np.zeros(1), np.zeros(1), 1)
+        if reuse and self._values_in_analysis() and self._iparm[13] > self._analysis_perturbed:
+            # the scaling and matching of the last analysis, taken from other values, no longer serve
+            # these (pivots perturbed that the analysis of this matrix may avoid): analyse it afresh
+            self.info["stale_matchings"] = self.info.get("stale_matchings", 0) + 1
+            self.close()
+            self._refactor(A, False)
+            return
+        if not reuse:
+            self._analysis_perturbed = int(self._iparm[13])
         t2 = time.perf_counter()
         self.info["factor_seconds"] = t2 - t0
         self.info["pardiso_seconds"] = t2 - t1       # phase 12 (analysis + factorisation) or 22 alone

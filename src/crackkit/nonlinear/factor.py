@@ -7,7 +7,8 @@ increments and calls its :meth:`~crackkit.linalg.Factorization.refactor`,
 so PARDISO computes the ordering and symbolic analysis once per sparsity
 pattern and only the numerical factorisation afterwards (a changed pattern,
 e.g. contact pairs becoming active, is detected by ``refactor`` and analysed
-again).
+again; :class:`PatternUnion` keeps such a pattern still by embedding each matrix in the union of
+the patterns seen).
 """
 from __future__ import annotations
 
@@ -18,8 +19,9 @@ import scipy.sparse as sp
 
 from ..errors import ParameterError
 from ..linalg import Factorization, factorize
+from ..linalg.storage import as_csr
 
-__all__ = ["Reducer", "KeptFactorization"]
+__all__ = ["Reducer", "PatternUnion", "KeptFactorization"]
 
 
 class Reducer:
@@ -71,6 +73,68 @@ class Reducer:
         return sp.csr_matrix((K.data[self._select], self._indices, self._indptr), shape=(m, m))
 
 
+class PatternUnion:
+    """A sparsity pattern that holds every pattern seen since it was last reset: matrices embedded in it.
+
+    A tangent whose pattern changes a little from one Newton iteration to the next (contact points
+    coming into contact, changing master facet) would need a fresh ordering and symbolic analysis each
+    time; embedded (explicit zeros where it has no entry) in the union of the patterns seen, it keeps
+    one pattern, and the factorisation only its numerical phase, while the union stops growing.
+
+    Parameters
+    ----------
+    slack : float
+        The union is reset to the new matrix's pattern when it would hold more than ``1 + slack``
+        times that matrix's entries (the zeros cost fill and time): a pattern that changed much
+        (a remesh) starts a new union.
+    """
+
+    def __init__(self, slack: float = 0.05) -> None:
+        self.slack = float(slack)
+        self._keys: np.ndarray | None = None     # sorted row * n + column of the union
+        self._indptr = self._indices = None
+        self._n = -1
+        self.stats = {"embedded": 0, "grown": 0, "reset": 0}
+
+    @staticmethod
+    def _entry_keys(A: sp.csr_matrix) -> np.ndarray:
+        rows = np.repeat(np.arange(A.shape[0], dtype=np.int64), np.diff(A.indptr))
+        return rows * A.shape[0] + A.indices.astype(np.int64)
+
+    def _take(self, keys: np.ndarray, n: int) -> None:
+        self._keys, self._n = keys, n
+        rows = keys // n
+        self._indices = (keys - rows * n).astype(np.int32)
+        self._indptr = np.concatenate([[0], np.cumsum(np.bincount(rows, minlength=n))]).astype(np.int32)
+
+    def embed(self, A: sp.csr_matrix) -> sp.csr_matrix:
+        """``A`` (canonical CSR) in the union's pattern, the union grown (or reset) to hold it."""
+        n = A.shape[0]
+        keys = self._entry_keys(A)
+        if self._keys is None or self._n != n:
+            self._take(keys, n)
+            self.stats["reset"] += 1
+            return A
+        pos = np.searchsorted(self._keys, keys)
+        inside = pos < self._keys.size
+        inside[inside] = self._keys[pos[inside]] == keys[inside]
+        # the new entries (sorted, as ``keys`` is) go in at their places: one O(nnz) insert, no sort
+        union = self._keys if inside.all() else np.insert(self._keys, pos[~inside], keys[~inside])
+        if union.size > (1.0 + self.slack) * keys.size:
+            self._take(keys, n)
+            self.stats["reset"] += 1
+            return A
+        if union is not self._keys:
+            self._take(union, n)
+            self.stats["grown"] += 1
+            pos = np.searchsorted(self._keys, keys)
+        else:
+            self.stats["embedded"] += 1
+        data = np.zeros(self._keys.size)
+        data[pos] = A.data
+        return sp.csr_matrix((data, self._indices, self._indptr), shape=A.shape)
+
+
 class KeptFactorization:
     """One factorisation kept across Newton iterations and increments, refactorised in place.
 
@@ -79,6 +143,9 @@ class KeptFactorization:
     reuse : bool
         Refactorise the kept factorisation (reusing the ordering and symbolic
         analysis of an unchanged pattern); False: a fresh factorisation each time.
+    union : bool
+        Embed each matrix in the union of the patterns seen (:class:`PatternUnion`), so that a
+        pattern that changes a little (contact) keeps the analysis; only with ``reuse``.
 
     Attributes
     ----------
@@ -87,11 +154,12 @@ class KeptFactorization:
         ``refactorizations`` (numerical only).
     """
 
-    def __init__(self, reuse: bool = True) -> None:
+    def __init__(self, reuse: bool = True, union: bool = True) -> None:
         self.reuse = bool(reuse)
         self.stats = {"factorizations": 0, "analyses": 0, "refactorizations": 0}
         self._fac: Factorization | None = None
         self._key: tuple | None = None
+        self._union = PatternUnion() if union else None
 
     def factor(self, A: Any, *, backend: str = "auto", symmetric: bool = True, check: bool = True) -> Factorization:
         """The factorised ``A``; refactorises the kept one when the settings match.
@@ -106,6 +174,8 @@ class KeptFactorization:
         if fac is not None and (not self.reuse or key != self._key or fac.shape != A.shape):
             fac.close()
             fac = None
+        if self.reuse and self._union is not None and sp.issparse(A):
+            A = self._union.embed(as_csr(A))
         if fac is None:
             fac = factorize(A, backend=backend, symmetric=symmetric, check=check)
         else:
