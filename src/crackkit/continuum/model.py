@@ -33,9 +33,14 @@ displacement does not lock as ``nu -> 1/2``. For
 ``W_iso + p (J - 1) - p^2/(2K)``, the classical u-p form. ``p`` is the mean
 stress (positive in tension).
 
-Everything is evaluated for all elements and quadrature points at once with
-``einsum``; there is no loop over elements. The sparsity pattern is computed
-once and every re-assembly is a single ``bincount``.
+Everything is evaluated for all elements and quadrature points at once;
+there is no loop over elements. The basis gradients are the reference
+gradients ``dphi`` (the same on every element) mapped by ``invDF``: tensors
+are pulled back to the reference triangle per quadrature point (``invDF A
+invDF^T dx``), after which the element vectors and matrices are single matrix
+products with constant reference-gradient tables. The sparsity pattern and
+the constant pressure block are computed once and every re-assembly is a
+single ``bincount``.
 """
 from __future__ import annotations
 
@@ -47,7 +52,7 @@ import skfem
 from skfem import Basis, ElementTriP1, ElementTriP2, FacetBasis, LinearForm, asm
 
 from ..errors import ParameterError, SolverError
-from ..materials.base import D2J, check_material, cofactor2, det2, volumetric_modulus
+from ..materials.base import D2J, _add_scaled, _outer, check_material, cofactor2, det2, volumetric_modulus
 from ..materials.linear_elastic import LinearElastic
 from ..validate import boolean, choice, integer
 from ..registry import installed_components as components
@@ -174,6 +179,17 @@ class ContinuumModel:
         self.G = np.stack([b.basis[a][0].grad for a in range(nb)])
         self.dx = b.dx
         self.nel, self.nqp = self.dx.shape
+        # G[a, j] = sum_m dphi[a, m] invDF[m, j]: reference gradients (nb, 2, nqp)
+        dphi = np.stack([b.elem.lbasis(b.X, a)[1] for a in range(nb)])
+        self._invDF = np.ascontiguousarray(np.broadcast_to(b.mapping.invDF(b.X), (2, 2) + self.dx.shape))
+        if not np.allclose(np.einsum("mjeq,amq->ajeq", self._invDF, dphi), self.G,
+                           rtol=1e-12, atol=1e-12 * np.abs(self.G).max()):
+            raise SolverError("the basis gradients are not the reference gradients mapped by invDF")
+        self._Mdx = self._invDF * self.dx
+        nq = self.nqp
+        self._dphi = dphi
+        self._Gr = dphi.transpose(2, 1, 0).reshape(2 * nq, nb)  # ((q, m), a)
+        self._GG = np.einsum("amq,bnq->qmnab", dphi, dphi).reshape(4 * nq, nb * nb)  # ((q, m, n), (a, b))
         self.n_scalar = b.N
         self.n_u = int(2 * b.N)
         sdofs = b.element_dofs  # (nb, nel)
@@ -181,6 +197,10 @@ class ContinuumModel:
         if self.mixed:
             self.basis_p = Basis(mesh, ElementTriP1(), quadrature=b.quadrature)
             self.psi = np.stack([np.asarray(self.basis_p.basis[c][0]) for c in range(self.basis_p.Nbfun)])
+            self._psih = np.stack([self.basis_p.elem.lbasis(b.X, c)[0] for c in range(self.psi.shape[0])])
+            if not np.array_equal(np.broadcast_to(self._psih[:, None, :], self.psi.shape), self.psi):
+                raise SolverError("the pressure basis is not the same on every element")
+            self._GP = np.einsum("amq,cq->qmac", dphi, self._psih).reshape(2 * nq, -1)  # ((q, m), (a, c))
             self.n_p = int(self.basis_p.N)
             ldofs = np.concatenate([udofs, self.n_u + self.basis_p.element_dofs], axis=0)
         else:
@@ -204,14 +224,27 @@ class ContinuumModel:
         cols = np.broadcast_to(ld[None, :, :], (n, n, self.nel)).ravel()
         key = rows.astype(np.int64) * self.ndofs + cols
         uniq, inv = np.unique(key, return_inverse=True)
-        self._inv = inv
         r = uniq // self.ndofs
         self._indices = (uniq % self.ndofs).astype(np.int32)
         self._indptr = np.concatenate([[0], np.cumsum(np.bincount(r, minlength=self.ndofs))]).astype(np.int32)
         self._nnz = uniq.size
+        # positions of the entries in the order assemble computes them: Kuu as
+        # (i, k, e, a, b), Kup and its transpose as (i, e, a, c), then Kpp as (c, d, e)
+        nb, nu = self._nb, 2 * self._nb
+        inv = inv.reshape(n, n, self.nel)
+        parts = [inv[:nu, :nu].reshape(nb, 2, nb, 2, self.nel).transpose(1, 3, 4, 0, 2).ravel()]
+        self._Kpp = np.zeros(0)
+        if self.mixed:
+            npb = n - nu
+            parts += [inv[:nu, nu:].reshape(nb, 2, npb, self.nel).transpose(1, 3, 0, 2).ravel(),
+                      inv[nu:, :nu].reshape(npb, nb, 2, self.nel).transpose(2, 3, 1, 0).ravel(),
+                      inv[nu:, nu:].ravel()]
+            # the pressure block depends on the mesh only
+            self._Kpp = (-np.einsum("ceq,deq,eq->cde", self.psi, self.psi, self.dx) / self.K).ravel()
+        self._inv = np.concatenate(parts)
 
-    def _matrix(self, Ke: np.ndarray) -> sp.csr_matrix:
-        data = np.bincount(self._inv, weights=Ke.ravel(), minlength=self._nnz)
+    def _matrix(self, w: np.ndarray) -> sp.csr_matrix:
+        data = np.bincount(self._inv, weights=w, minlength=self._nnz)
         return sp.csr_matrix((data, self._indices.copy(), self._indptr.copy()),
                              shape=(self.ndofs, self.ndofs))
 
@@ -295,17 +328,22 @@ class ContinuumModel:
     # -- kinematics at quadrature points ----------------------------------------------------
     def grad_u(self, x: np.ndarray) -> np.ndarray:
         """Displacement gradient at the quadrature points, (2, 2, nel, nqp)."""
-        ue = x[self._ldofs[: 2 * self._nb]].reshape(self._nb, 2, self.nel)
-        return np.einsum("aie,ajeq->ijeq", ue, self.G)
+        nb, ne, nq = self._nb, self.nel, self.nqp
+        ue = x[self._ldofs[: 2 * nb]].reshape(nb, 2 * ne)
+        Hr = (ue.T @ self._dphi.reshape(nb, 2 * nq)).reshape(2, 1, ne, 2, nq)  # reference gradient
+        M = self._invDF
+        H = Hr[:, :, :, 0] * M[0]
+        H += Hr[:, :, :, 1] * M[1]
+        return H
 
     def pressure(self, x: np.ndarray) -> np.ndarray | None:
         """Pressure at the quadrature points (mixed), (nel, nqp)."""
         if not self.mixed:
             return None
         pe = x[self._ldofs[2 * self._nb:]]
-        return np.einsum("ce,ceq->eq", pe, self.psi)
+        return pe.T @ self._psih
 
-    def _kinematics(self, x: np.ndarray):
+    def _kin(self, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         H = self.grad_u(x)
         if self.finite:
             X = H.copy()
@@ -316,7 +354,10 @@ class ContinuumModel:
                 raise SolverError(f"inverted element: det F = {J.min():.3g} <= 0 at a quadrature point")
         else:
             X = 0.5 * (H + np.swapaxes(H, 0, 1))
-        return X
+        return H, X
+
+    def _kinematics(self, x: np.ndarray):
+        return self._kin(x)[1]
 
     def _volumetric(self, X: np.ndarray):
         """Volume strain ``g``, ``B = dg/dX`` (2,2,...) and ``d2g/dXdX`` (or None).
@@ -333,32 +374,58 @@ class ContinuumModel:
             if vs is None:
                 return J - 1.0, cof, D2J[..., None, None]
             g0, g1, g2 = (np.broadcast_to(np.asarray(v, float), J.shape) for v in vs(J))
-            D2 = g2 * np.einsum("ij...,kl...->ijkl...", cof, cof) + g1 * D2J[..., None, None]
+            D2 = _add_scaled(g2 * _outer(cof, cof), g1, D2J[..., None, None])
             return g0, g1 * cof, D2
         I = np.eye(2)[:, :, None, None]
         return X[0, 0] + X[1, 1], np.broadcast_to(I, X.shape), None
 
     def _stress_tangent(self, x: np.ndarray, tangent: bool = True):
-        X = self._kinematics(x)
+        H, X = self._kin(x)
         S = np.asarray(self.material.stress(X), dtype=float)
         A = None
         if tangent:
             A = np.asarray(self.material.tangent(X), dtype=float)
             A = np.broadcast_to(A.reshape(A.shape + (1,) * (6 - A.ndim)), (2, 2, 2, 2, self.nel, self.nqp))
-        extra = {}
+        extra = {"H": H}
         if self.mixed:
             K = self.K
             g, B, D2 = self._volumetric(X)
             p = self.pressure(x)
             S = S + (p - K * g) * B
             if tangent:
-                A = A - K * np.einsum("ij...,kl...->ijkl...", B, B)
+                T = _outer(B, B)
+                T *= K
+                A = np.subtract(A, T, out=T)
                 if D2 is not None:
-                    A = A + (p - K * g) * D2
-            extra = {"g": g, "B": B, "p": p}
+                    _add_scaled(A, p - K * g, D2)
+            extra.update(g=g, B=B, p=p)
         return X, S, A, extra
 
     # -- assembly ---------------------------------------------------------------------------------
+    def _pull2(self, T: np.ndarray) -> np.ndarray:
+        """``sum_j invDF[m, j] T[i, j] dx`` laid out (2 nel, 2 nqp) as ((i, e), (q, m))."""
+        out = np.empty((2, self.nel, self.nqp, 2))
+        V = out.transpose(0, 3, 1, 2)
+        Mdx = self._Mdx
+        np.multiply(T[:, None, 0], Mdx[None, :, 0], out=V)
+        V += T[:, None, 1] * Mdx[None, :, 1]
+        return out.reshape(2 * self.nel, 2 * self.nqp)
+
+    def _pull4(self, A: np.ndarray) -> np.ndarray:
+        """``invDF A invDF^T dx`` laid out (4 nel, 4 nqp) as ((i, k, e), (q, m, n))."""
+        out = np.empty((2, 2, self.nel, self.nqp, 2, 2))
+        V = out.transpose(0, 4, 1, 5, 2, 3)  # (i, m, k, n, e, q)
+        M, Mdx = self._invDF, self._Mdx
+        for i in range(2):
+            for k in range(2):
+                a = A[i, :, k]  # (j, l, e, q)
+                U = a[:, None, 0] * Mdx[None, :, 0]  # (j, n, e, q)
+                U += a[:, None, 1] * Mdx[None, :, 1]
+                W = V[i, :, k]
+                np.multiply(M[:, 0, None], U[None, 0], out=W)
+                W += M[:, 1, None] * U[None, 1]
+        return out.reshape(4 * self.nel, 4 * self.nqp)
+
     def residual(self, x: np.ndarray) -> np.ndarray:
         """Internal force minus nothing: ``dPi_int/dx`` (no external load)."""
         return self.assemble(x, tangent=False)[0]
@@ -373,39 +440,37 @@ class ContinuumModel:
             and reference magnitudes for convergence checks.
         """
         X, S, A, ex = self._stress_tangent(x, tangent)
-        G, dx = self.G, self.dx
-        nb = self._nb
-        r_u = np.einsum("ijeq,ajeq,eq->aie", S, G, dx).reshape(2 * nb, self.nel)
+        dx = self.dx
+        nb, ne = self._nb, self.nel
+        r_u = (self._pull2(S) @ self._Gr).reshape(2, ne, nb).transpose(2, 0, 1).reshape(2 * nb, ne)
         # magnitude of the internal forces without cancellation: the round-off floor of r
         info = {"ref_u": float(np.linalg.norm(np.bincount(
             self._ldofs[: 2 * nb].ravel(), weights=np.abs(r_u).ravel(), minlength=self.ndofs)))}
         if self.mixed:
-            psi = self.psi
-            r_g = np.einsum("ceq,eq,eq->ce", psi, ex["g"], dx)
-            r_k = np.einsum("ceq,eq,eq->ce", psi, ex["p"], dx) / self.K
+            psiT = self._psih.T
+            r_g = ((ex["g"] * dx) @ psiT).T
+            r_k = ((ex["p"] * dx) @ psiT).T / self.K
             re = np.concatenate([r_u, r_g - r_k], axis=0)
             # scale of the constraint residual: the strain magnitude |Grad u|, not the
             # (nearly vanishing, for nu -> 1/2) volume change itself
-            H = self.grad_u(x)
+            H = ex["H"]
             Hn = np.sqrt(np.einsum("ijeq,ijeq->eq", H, H))
-            r_s = np.einsum("ceq,eq,eq->ce", psi, Hn, dx)
+            r_s = ((Hn * dx) @ psiT).T
             info["ref_p"] = float(np.linalg.norm(self._vector(np.concatenate([0 * r_u, r_s]))))
         else:
             re = r_u
         r = self._vector(re)
         Kmat = None
         if tangent:
-            T = np.einsum("ajeq,ijkleq->aikleq", G, A * dx)
-            Kuu = np.einsum("aikleq,bleq->aibke", T, G).reshape(2 * nb, 2 * nb, self.nel)
+            n_uu, n_pp = 4 * ne * nb * nb, self._Kpp.size
+            w = np.empty(self._inv.size)
+            np.matmul(self._pull4(A), self._GG, out=w[:n_uu].reshape(4 * ne, nb * nb))
             if self.mixed:
-                Kup = np.einsum("ajeq,ijeq,ceq,eq->aice", G, ex["B"], psi, dx).reshape(2 * nb, -1, self.nel)
-                Kpp = -np.einsum("ceq,deq,eq->cde", psi, psi, dx) / self.K
-                top = np.concatenate([Kuu, Kup], axis=1)
-                bot = np.concatenate([np.swapaxes(Kup, 0, 1), Kpp], axis=1)
-                Ke = np.concatenate([top, bot], axis=0)
-            else:
-                Ke = Kuu
-            Kmat = self._matrix(Ke)
+                n_up = (w.size - n_uu - n_pp) // 2
+                np.matmul(self._pull2(ex["B"]), self._GP, out=w[n_uu:n_uu + n_up].reshape(2 * ne, -1))
+                w[n_uu + n_up:n_uu + 2 * n_up] = w[n_uu:n_uu + n_up]
+                w[w.size - n_pp:] = self._Kpp
+            Kmat = self._matrix(w)
         return r, Kmat, info
 
     def energy(self, x: np.ndarray) -> float:

@@ -113,7 +113,23 @@ def inverse_transpose2(F: np.ndarray) -> np.ndarray:
 
 
 def _outer(A: np.ndarray, B: np.ndarray) -> np.ndarray:
-    return np.einsum("ij...,kl...->ijkl...", A, B)
+    """``A_ij B_kl`` of two stacks of 2x2 matrices (a broadcast product, no einsum)."""
+    return A[:, :, None, None] * B[None, None]
+
+
+def _add_scaled(T: np.ndarray, c: np.ndarray | float, D: np.ndarray) -> np.ndarray:
+    """``T += c D`` in place; a constant ``D`` (trailing axes of length 1) adds only its nonzeros.
+
+    Adding the zero entries of ``c D`` would leave ``T`` unchanged, so the
+    result is the same as the dense update.
+    """
+    if all(n == 1 for n in D.shape[4:]):
+        D4 = D.reshape(D.shape[:4])
+        for idx in zip(*np.nonzero(D4)):
+            T[idx] += c * D4[idx]
+    else:
+        T += c * D
+    return T
 
 
 def _broadcast_scalar(a: np.ndarray | float, like: np.ndarray) -> np.ndarray:
@@ -286,8 +302,12 @@ class InvariantJMaterial(FiniteStrainMaterial):
         _, f1, f2 = self.f(J)
         g0, g1, g2 = self.g(J)
         cof = cofactor2(F)
-        extra = (np.newaxis,) * (F.ndim - 2)
-        D2 = D2J[(...,) + extra]
-        I4 = IDENTITY4[(...,) + extra]
-        return ((f2 + g2 * s) * _outer(cof, cof) + (f1 + g1 * s) * D2
-                + 2.0 * g1 * (_outer(cof, F) + _outer(F, cof)) + 2.0 * g0 * I4)
+        # the sum in the order of the formula; the constant D2J and I4 add their nonzeros only
+        A = _outer(cof, cof)
+        A *= f2 + g2 * s
+        _add_scaled(A, f1 + g1 * s, D2J)
+        T = _outer(cof, F)
+        T += _outer(F, cof)
+        T *= 2.0 * g1
+        A += T
+        return _add_scaled(A, 2.0 * g0, IDENTITY4)

@@ -27,7 +27,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .base import FiniteStrainMaterial, InvariantJMaterial, IDENTITY4, det2
+from .base import FiniteStrainMaterial, InvariantJMaterial, IDENTITY4, _add_scaled, _outer, det2
 
 __all__ = ["SaintVenantKirchhoff", "NeoHookean", "NeoHookeanIncompressible"]
 
@@ -65,13 +65,18 @@ class SaintVenantKirchhoff(FiniteStrainMaterial):
 
     def tangent(self, F: np.ndarray) -> np.ndarray:
         # A_iJkL = d_ik S_JL + lam F_iJ F_kL + mu (F F^T)_ik d_JL + mu F_iL F_kJ
+        # summed in this order, the Kronecker deltas adding only their nonzero blocks
         S = self.pk2(F)
         b = np.einsum("iK...,kK...->ik...", F, F)
-        I2 = np.eye(2)
-        return (np.einsum("ik,JL...->iJkL...", I2, S)
-                + self.lam * np.einsum("iJ...,kL...->iJkL...", F, F)
-                + self.mu * np.einsum("ik...,JL->iJkL...", b, I2)
-                + self.mu * np.einsum("iL...,kJ...->iJkL...", F, F))
+        FF = _outer(F, F)
+        A = self.lam * FF
+        for i in range(2):
+            A[i, :, i, :] += S
+        mb = self.mu * b
+        for J in range(2):
+            A[:, J, :, J] += mb
+        A += self.mu * FF.transpose((0, 3, 2, 1) + tuple(range(4, FF.ndim)))
+        return A
 
     def energy_density(self, F: np.ndarray) -> np.ndarray:
         E = self._green(F)
@@ -118,12 +123,13 @@ class NeoHookean(InvariantJMaterial):
 
     def tangent(self, F: np.ndarray) -> np.ndarray:
         # A = mu I + lam F^-T(x)F^-T + (mu - lam ln J) F^-1_Li F^-1_Jk
+        # (F^-T_iL F^-T_kJ is the outer product with J and L swapped)
         J = det2(F)
         FinvT = np.array([[F[1, 1], -F[1, 0]], [-F[0, 1], F[0, 0]]]) / J
-        extra = (np.newaxis,) * (F.ndim - 2)
-        return (self.mu * IDENTITY4[(...,) + extra]
-                + self.lam * np.einsum("iJ...,kL...->iJkL...", FinvT, FinvT)
-                + (self.mu - self.lam * np.log(J)) * np.einsum("iL...,kJ...->iJkL...", FinvT, FinvT))
+        O = _outer(FinvT, FinvT)
+        A = _add_scaled(self.lam * O, self.mu, IDENTITY4)
+        A += (self.mu - self.lam * np.log(J)) * O.transpose((0, 3, 2, 1) + tuple(range(4, O.ndim)))
+        return A
 
 
 class NeoHookeanIncompressible(InvariantJMaterial):
