@@ -478,7 +478,8 @@ def grow_contact(problem: Any, *, out: str | Path | None = None, progress: Calla
             steps_.restart(x, None, t, model=m)
             if progress is not None:
                 progress(counters["insertions"], max_insert,
-                         f"insertion {counters['insertions']} at t={t:.4g}: theta={last_theta[criterion]:.4g} rad")
+                         f"insertion {counters['insertions']} at t={t:.4g}: {criterion} kink "
+                         f"{math.degrees(last_theta[criterion]):+.2f} deg")
         else:
             raise Stop(f"{max_insertions_per_load} insertions at one t: unstable growth")
 
