@@ -25,8 +25,8 @@ def small():
     """A 24 x 24 block, symmetric tip, coarse meshes (~12k dofs, built in ~0.6 s)."""
     from crackkit.contact.solver import ContactModel
 
-    p = Needle(W=24, H=24, c=0, depth=2, steps=4, free_crack=2.0, h_gel=4.0, h_crack=0.8, h_needle=1.5,
-               h_needle_tip=0.4)
+    p = Needle(W=24, H=24, c=0, depth=2, steps=4, notch_depth=2.0, refine_radius=16.0, free_crack=2.0, h_gel=4.0,
+               h_crack=0.8, h_needle=1.5, h_needle_tip=0.4)
     st = p.contact_setup(p.growing_cracks())
     return p, ContactModel(st.bodies, st.pairs, st.rigid)
 

@@ -87,7 +87,7 @@ def test_show_needle_lists_the_parameters_and_documents_the_presets(needle_plugi
     assert rows["preset"].split()[1:3] == ["quick", "quick,"] and "full" in rows["preset"]
     for name, values in PRESETS.items():  # the preset row says what each preset sets
         assert f"{name}: " + ", ".join(f"{k}={v:g}" for k, v in values.items()) in rows["preset"]
-    assert rows["depth"].split()[1] == "auto" and "quick 20, full 100" in rows["depth"]
+    assert rows["depth"].split()[1] == "auto" and "quick 16, full 100" in rows["depth"]
     assert "material" not in rows and "formulation" not in rows
 
 
@@ -99,21 +99,24 @@ def test_defaults_are_the_papers_standard_case_and_the_quick_preset():
     assert (p.b, p.tip_angle_deg, p.tip_radius, p.c, p.E_ratio) == (8.0, 20.0, 0.5, 32.0, 16.0)
     assert s.E_needle == pytest.approx(16 * 0.0148) and s.needle.leading == "left" and s.needle.c == 32.0
     assert p.preset == "quick" and {k: p.params[k] for k in PRESETS["quick"]} == PRESETS["quick"]
-    assert (s.block.width, s.block.height, s.depth, s.steps, s.h_crack) == (80.0, 80.0, 20.0, 40, 0.5)
-    assert (s.h_gel, s.free_crack, s.entry) == (8.0, 12.0, "sharp")
+    assert (s.block.width, s.block.height, s.depth, s.steps, s.h_crack) == (80.0, 80.0, 16.0, 32, 0.5)
+    assert (s.h_gel, s.notch_depth, s.free_crack, s.entry, s.refine_radius, s.h_mouth) == (8.0, 12.0, 6.0, "sharp",
+                                                                                           8.0, 0.25)
+    assert (s.h_needle, s.h_needle_tip) == (1.0, 0.15)
     assert p.da == 2 * p.h_crack and p.r_c == 4 * p.h_crack
     assert p.large_deformation is True  # the problem's own default, not a material selection's
     full = Needle(preset="full")
     assert (full.W, full.H, full.depth) == (235.0, 245.0, 100.0)
     assert {k: full.params[k] for k in PRESETS["full"]} == PRESETS["full"]
+    assert full.setup().h_mouth is None                           # full leaves it to its rule, mouth_radius / 3
 
 
 def test_explicit_values_win_over_the_preset():
     p = Needle(preset="full", depth="30", h_crack=0.5)
     assert (p.W, p.H, p.steps) == (235.0, 245.0, 1000)            # from the preset
     assert (p.depth, p.h_crack, p.da) == (30.0, 0.5, 1.0)         # explicit, and what derives from them
-    q = Needle(W=40.0, steps=10)
-    assert (q.W, q.H, q.steps, q.depth) == (40.0, 80.0, 10, 20.0)
+    q = Needle(W=60.0, steps=10)
+    assert (q.W, q.H, q.steps, q.depth) == (60.0, 80.0, 10, 16.0)
     assert Needle(depth="auto").depth == PRESETS["quick"]["depth"]
 
 
@@ -244,7 +247,7 @@ def test_h_tip_finer_than_h_crack_is_refused():
 
 def test_the_cohesive_tip_is_meshed_at_h_tip():
     """The edges at the cohesive tip have about the size asked for (gmsh's size field: within a factor 2)."""
-    kw = dict(W=24.0, H=24.0, c=0.0, depth=2.0, free_crack=2.0, h_gel=4.0, h_crack=0.8)
+    kw = dict(W=24.0, H=24.0, c=0.0, depth=2.0, notch_depth=2.0, free_crack=2.0, h_gel=4.0, h_crack=0.8)
 
     def tip_edges(**more):
         s = Needle(**kw, **more).setup()

@@ -24,17 +24,19 @@ __all__ = ["Needle", "PRESETS"]
 
 #: The presets: the values they give the keys whose default is ``auto`` (an explicit value wins).
 #:
-#: ``quick`` (the default of ``crackkit run needle``): an 80 mm block, deep enough for the first cuts
-#: (the leading point reaches onset after an indentation stage of about 14 mm with the 12 mm free
-#: crack, measured in ``benchmarks/README.md``). Provisional: its path and force against the full
-#: block over the common depth are still to be shown.
+#: ``quick`` (the default of ``crackkit run needle``): an 80 mm block entered 12 mm deep with a 6 mm
+#: free crack (the start that cuts on with friction), pushed to 16 mm: the first cuts. The block
+#: matters (a 60 mm block pushes 24 % harder), the coarser mesh off the path does not (the refined disc
+#: of 8 mm, the mouth at 0.25 mm: force and deflection within 1 % of the 16 mm disc and
+#: mouth_radius / 3 to D = 6 mm), as measured in ``benchmarks/README.md``.
 #:
 #: ``full``: the paper's standard case, the 235 x 245 mm block pushed to D = 100 mm (0.1 mm per
-#: increment and h_crack = 0.25 mm, the values used before the presets; convergence to be shown).
+#: increment, h_crack = 0.25 mm; not run yet).
 PRESETS: dict[str, dict[str, float | int]] = {
-    "quick": {"W": 80.0, "H": 80.0, "depth": 20.0, "steps": 40, "h_crack": 0.5, "h_gel": 8.0, "free_crack": 12.0},
+    "quick": {"W": 80.0, "H": 80.0, "depth": 16.0, "steps": 32, "h_crack": 0.5, "h_gel": 8.0, "notch_depth": 12.0,
+              "free_crack": 6.0, "refine_radius": 8.0, "h_mouth": 0.25, "h_needle": 1.0, "h_needle_tip": 0.15},
     "full": {"W": 235.0, "H": 245.0, "depth": 100.0, "steps": 1000, "h_crack": 0.25, "h_gel": 10.0,
-             "free_crack": 12.0},
+             "notch_depth": 12.0, "free_crack": 6.0, "refine_radius": 16.0, "h_needle": 1.0, "h_needle_tip": 0.15},
 }
 
 
@@ -43,9 +45,13 @@ def _preset_doc() -> str:
                      for name, values in PRESETS.items()) + " (an explicit value wins)"
 
 
-def _by_preset(key: str, doc: str) -> str:
-    """``doc`` with the values the presets give ``key`` (its default is ``auto``: from the preset)."""
-    return f"{doc} (auto: from the preset, " + ", ".join(f"{n} {v[key]:g}" for n, v in PRESETS.items()) + ")"
+def _by_preset(key: str, doc: str, otherwise: str = "") -> str:
+    """``doc`` with the values the presets give ``key`` (its default is ``auto``: from the preset).
+
+    ``otherwise`` says what ``auto`` means under a preset that does not set ``key``.
+    """
+    given = ", ".join(f"{n} {v[key]:g}" for n, v in PRESETS.items() if key in v)
+    return f"{doc} (auto: from the preset, {given}" + (f"; otherwise {otherwise}" if otherwise else "") + ")"
 
 
 class Needle(Problem):
@@ -88,7 +94,8 @@ class Needle(Problem):
         "Gc": Param(1.1e-3, "fracture energy of the gelatine", gt=0.0),
         "sigma_max": Param(0.003, "cohesive strength (not given in the paper: to calibrate)", gt=0.0),
         "mu": Param(0.3, "Coulomb friction needle-gelatine", ge=0.0),
-        "notch_depth": Param(2.0, "initial insertion of the tip (a notch of its shape)", gt=0.0),
+        "notch_depth": Param(None, _by_preset("notch_depth", "initial insertion of the tip (a notch of its shape)"),
+                             gt=0.0, kind="float", optional=True),
         "a_cz": Param(2.0, "initial cohesive segment ahead of the notch root (and of the free crack)", gt=0.0),
         "entry": Param("sharp", "the puncture's cut: sharp (a notch of the needle's flanks and bevels to their sharp "
                        "apex, the crack from there; the flanks wedge it open) or conforming (a notch of the rounded "
@@ -96,8 +103,10 @@ class Needle(Problem):
                        choices=("sharp", "conforming")),
         "mouth_radius": Param(0.4, "radius of the rounded corners of the gel's mouth (0: sharp; a sharp corner, dragged "
                               "down by friction, makes the contact set chatter)", ge=0.0),
-        "h_mouth": Param(None, "element size at the rounded mouth corners (auto: mouth_radius / 3, at most "
-                         "h_crack)", gt=0.0, kind="float", optional=True),
+        "h_mouth": Param(None, _by_preset("h_mouth", "element size at the rounded mouth corners",
+                                          "mouth_radius / 3, at most h_crack"), gt=0.0, kind="float", optional=True),
+        "refine_radius": Param(None, _by_preset("refine_radius", "radius of the disc around the entry meshed at "
+                                                "h_crack"), gt=0.0, kind="float", optional=True),
         "smoothing": Param("hermite", "master geometry of the needle in contact: hermite (its outline C1-smoothed) or "
                            "none (its facets; gel points sliding round the faceted tip switch facet at its "
                            "vertices, where the normal jumps, and Newton orbits the kink)", choices=("hermite", "none")),
@@ -126,8 +135,10 @@ class Needle(Problem):
                           kind="float", optional=True),
         "r_c": Param(None, "sampling radius of field criteria (default 4 h_crack)", gt=0.0, kind="float",
                      optional=True),
-        "h_needle": Param(1.0, "element size of the needle", gt=0.0),
-        "h_needle_tip": Param(0.15, "element size at the needle's tip", gt=0.0),
+        "h_needle": Param(None, _by_preset("h_needle", "element size of the needle"), gt=0.0, kind="float",
+                          optional=True),
+        "h_needle_tip": Param(None, _by_preset("h_needle_tip", "element size at the needle's tip"), gt=0.0,
+                              kind="float", optional=True),
         "da": Param(None, "inserted segment length (default 2 h_crack)", gt=0.0, kind="float", optional=True),
         "insertions": Param(50, "largest number of insertions", ge=0),
         "large_deformation": Param(True, "finite strain (total Lagrangian, neo-Hookean u-p) in both bodies"),
@@ -203,7 +214,7 @@ class Needle(Problem):
                            sigma_max=self.sigma_max, mu=self.mu, notch_depth=self.notch_depth, a_cz=self.a_cz,
                            entry=self.entry, free_crack=self.free_crack, mouth_radius=self.mouth_radius,
                            h_mouth=self.h_mouth, smoothing=self.smoothing, wall_gap=self.wall_gap,
-                           h_tip=self.h_tip, tip_disc=self.tip_disc,
+                           h_tip=self.h_tip, tip_disc=self.tip_disc, refine_radius=self.refine_radius,
                            depth=self.depth, steps=self.steps, h_gel=self.h_gel, h_crack=self.h_crack,
                            h_needle=self.h_needle, h_needle_tip=self.h_needle_tip,
                            large_deformation=self.large_deformation, penalty_factor=self.penalty_factor,

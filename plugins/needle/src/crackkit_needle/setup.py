@@ -89,6 +89,9 @@ class NeedleSetup:
     #: element size at the cohesive tip, within ``tip_disc`` of it (``None``: ``h_crack``); the needle's
     #: apex sits 0.4-0.7 mm behind the tip when it cuts, and the tip reading needs elements well inside that
     h_tip: float | None = None
+    #: radius of the refined disc around the entry (the origin), meshed at ``h_crack``: the needle's
+    #: bevel and shaft open the gel there (``None``: two needle diameters)
+    refine_radius: float | None = None
     #: radius of the refined disc around the cohesive tip (``None``: ``4 h_crack``)
     tip_disc: float | None = None
 
@@ -103,8 +106,9 @@ class NeedleSetup:
         number("wall_gap", self.wall_gap, ge=0.0)
         if self.h_tip is not None and not 0.0 < self.h_tip <= self.h_crack:
             raise ParameterError("h_tip", self.h_tip, f"in (0, h_crack = {self.h_crack:g}] (the tip is the finest)")
-        if self.tip_disc is not None:
-            number("tip_disc", self.tip_disc, gt=0.0)
+        for key in ("tip_disc", "refine_radius"):
+            if getattr(self, key) is not None:
+                number(key, getattr(self, key), gt=0.0)
         for key in ("nu_gel", "nu_needle"):
             number(key, getattr(self, key), gt=-1.0, lt=0.5)
         root = -float(self.notch_outline().tip_point()[1])  # depth of the notch's root (sharp apex or rounded)
@@ -185,7 +189,8 @@ class NeedleSetup:
         from crackkit.mesh import build_mesh
 
         cracks = [self.crack()] if cracks is None else [getattr(c, "path", c) for c in cracks]
-        refine = [(0.0, 0.0, self.h_crack, 2.0 * self.needle.b)]
+        radius = 2.0 * self.needle.b if self.refine_radius is None else self.refine_radius
+        refine = [(0.0, 0.0, self.h_crack, radius)]
         h_mouth = self.mouth_radius / 3.0 if self.h_mouth is None else self.h_mouth
         if self.mouth_radius > 0.0 and h_mouth < self.h_crack:
             for arc in self.mouth_arcs():
