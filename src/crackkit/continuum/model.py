@@ -52,7 +52,7 @@ import skfem
 from skfem import Basis, ElementTriP1, ElementTriP2, FacetBasis, LinearForm, asm
 
 from ..errors import ParameterError, SolverError
-from ..materials.base import D2J, _add_scaled, _outer, check_material, cofactor2, det2, volumetric_modulus
+from ..materials.base import D2J, add_scaled, outer2, check_material, cofactor2, det2, volumetric_modulus
 from ..materials.linear_elastic import LinearElastic
 from ..validate import boolean, choice, integer
 from ..registry import installed_components as components
@@ -374,7 +374,7 @@ class ContinuumModel:
             if vs is None:
                 return J - 1.0, cof, D2J[..., None, None]
             g0, g1, g2 = (np.broadcast_to(np.asarray(v, float), J.shape) for v in vs(J))
-            D2 = _add_scaled(g2 * _outer(cof, cof), g1, D2J[..., None, None])
+            D2 = add_scaled(g2 * outer2(cof, cof), g1, D2J[..., None, None])
             return g0, g1 * cof, D2
         I = np.eye(2)[:, :, None, None]
         return X[0, 0] + X[1, 1], np.broadcast_to(I, X.shape), None
@@ -393,11 +393,11 @@ class ContinuumModel:
             p = self.pressure(x)
             S = S + (p - K * g) * B
             if tangent:
-                T = _outer(B, B)
+                T = outer2(B, B)
                 T *= K
                 A = np.subtract(A, T, out=T)
                 if D2 is not None:
-                    _add_scaled(A, p - K * g, D2)
+                    add_scaled(A, p - K * g, D2)
             extra.update(g=g, B=B, p=p)
         return X, S, A, extra
 

@@ -63,6 +63,8 @@ __all__ = [
     "check_material",
     "volumetric_modulus",
     "det2",
+    "outer2",
+    "add_scaled",
     "cofactor2",
     "inverse_transpose2",
     "D2J",
@@ -112,12 +114,12 @@ def inverse_transpose2(F: np.ndarray) -> np.ndarray:
     return cofactor2(F) / det2(F)
 
 
-def _outer(A: np.ndarray, B: np.ndarray) -> np.ndarray:
+def outer2(A: np.ndarray, B: np.ndarray) -> np.ndarray:
     """``A_ij B_kl`` of two stacks of 2x2 matrices (a broadcast product, no einsum)."""
     return A[:, :, None, None] * B[None, None]
 
 
-def _add_scaled(T: np.ndarray, c: np.ndarray | float, D: np.ndarray) -> np.ndarray:
+def add_scaled(T: np.ndarray, c: np.ndarray | float, D: np.ndarray) -> np.ndarray:
     """``T += c D`` in place; a constant ``D`` (trailing axes of length 1) adds only its nonzeros.
 
     Adding the zero entries of ``c D`` would leave ``T`` unchanged, so the
@@ -303,11 +305,11 @@ class InvariantJMaterial(FiniteStrainMaterial):
         g0, g1, g2 = self.g(J)
         cof = cofactor2(F)
         # the sum in the order of the formula; the constant D2J and I4 add their nonzeros only
-        A = _outer(cof, cof)
+        A = outer2(cof, cof)
         A *= f2 + g2 * s
-        _add_scaled(A, f1 + g1 * s, D2J)
-        T = _outer(cof, F)
-        T += _outer(F, cof)
+        add_scaled(A, f1 + g1 * s, D2J)
+        T = outer2(cof, F)
+        T += outer2(F, cof)
         T *= 2.0 * g1
         A += T
-        return _add_scaled(A, 2.0 * g0, IDENTITY4)
+        return add_scaled(A, 2.0 * g0, IDENTITY4)

@@ -27,7 +27,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .base import FiniteStrainMaterial, InvariantJMaterial, IDENTITY4, _add_scaled, _outer, det2
+from .base import FiniteStrainMaterial, InvariantJMaterial, IDENTITY4, add_scaled, outer2, det2
 
 __all__ = ["SaintVenantKirchhoff", "NeoHookean", "NeoHookeanIncompressible"]
 
@@ -68,7 +68,7 @@ class SaintVenantKirchhoff(FiniteStrainMaterial):
         # summed in this order, the Kronecker deltas adding only their nonzero blocks
         S = self.pk2(F)
         b = np.einsum("iK...,kK...->ik...", F, F)
-        FF = _outer(F, F)
+        FF = outer2(F, F)
         A = self.lam * FF
         for i in range(2):
             A[i, :, i, :] += S
@@ -126,8 +126,8 @@ class NeoHookean(InvariantJMaterial):
         # (F^-T_iL F^-T_kJ is the outer product with J and L swapped)
         J = det2(F)
         FinvT = np.array([[F[1, 1], -F[1, 0]], [-F[0, 1], F[0, 0]]]) / J
-        O = _outer(FinvT, FinvT)
-        A = _add_scaled(self.lam * O, self.mu, IDENTITY4)
+        O = outer2(FinvT, FinvT)
+        A = add_scaled(self.lam * O, self.mu, IDENTITY4)
         A += (self.mu - self.lam * np.log(J)) * O.transpose((0, 3, 2, 1) + tuple(range(4, O.ndim)))
         return A
 
