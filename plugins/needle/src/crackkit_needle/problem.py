@@ -60,8 +60,8 @@ class Needle(Problem):
     The parameters build a :class:`~crackkit_needle.setup.NeedleSetup` (N, mm, MPa by default).
 
     * ``preset`` (``quick`` or ``full``, see :data:`PRESETS`) gives the keys whose default is
-      ``auto`` (``W``, ``H``, ``depth``, ``steps``, ``h_crack``) their values; a key set
-      explicitly wins. ``quick`` is provisional: the lead calibrates it.
+      ``auto`` (the block, the depth and its increments, the start, the mesh sizes) their values;
+      a key set explicitly wins.
     * The needle's stiffness is ``E_ratio`` (E_p / E_gel) or, if given, ``E_p``; setting
       both (with different stiffnesses) is an error.
     * ``c`` is signed: ``c > 0`` the left segment leads (its apex ``c`` below the right one's),
