@@ -164,11 +164,11 @@ def test_the_pattern_union_keeps_the_analysis_and_the_solution(backend):
         np.testing.assert_allclose(x, np.linalg.solve(A.toarray(), b), rtol=1e-12)
         if backend == "pardiso" and k >= 3:                # the union holds both couplings since the second
             assert kept.current.info["analysis_reused"]
-    assert kept._union.stats == {"embedded": 3, "grown": 1, "reset": 1}
+    assert kept.union.stats == {"embedded": 3, "grown": 1, "reset": 1}
     # a much smaller pattern resets the union (its zeros would cost more than an analysis)
     small = sp.diags([4.0 * np.ones(n)], [0], format="csr")
     np.testing.assert_allclose(kept.factor(small, backend=backend, symmetric=True).solve(b), b / 4.0)
-    assert kept._union.stats["reset"] == 2
+    assert kept.union.stats["reset"] == 2
     kept.close()
 
 

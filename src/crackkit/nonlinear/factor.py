@@ -87,6 +87,12 @@ class PatternUnion:
         The union is reset to the new matrix's pattern when it would hold more than ``1 + slack``
         times that matrix's entries (the zeros cost fill and time): a pattern that changed much
         (a remesh) starts a new union.
+
+    Attributes
+    ----------
+    stats : dict
+        ``embedded`` (the union held the matrix), ``grown`` (it took new entries), ``reset``
+        (it restarted from the matrix's pattern, the first time included).
     """
 
     def __init__(self, slack: float = 0.05) -> None:
@@ -159,7 +165,8 @@ class KeptFactorization:
         self.stats = {"factorizations": 0, "analyses": 0, "refactorizations": 0}
         self._fac: Factorization | None = None
         self._key: tuple | None = None
-        self._union = PatternUnion() if union else None
+        #: the union of the patterns seen (None with ``union=False``)
+        self.union: PatternUnion | None = PatternUnion() if union else None
 
     def factor(self, A: Any, *, backend: str = "auto", symmetric: bool = True, check: bool = True) -> Factorization:
         """The factorised ``A``; refactorises the kept one when the settings match.
@@ -174,8 +181,8 @@ class KeptFactorization:
         if fac is not None and (not self.reuse or key != self._key or fac.shape != A.shape):
             fac.close()
             fac = None
-        if self.reuse and self._union is not None and sp.issparse(A):
-            A = self._union.embed(as_csr(A))
+        if self.reuse and self.union is not None and sp.issparse(A):
+            A = self.union.embed(as_csr(A))
         if fac is None:
             fac = factorize(A, backend=backend, symmetric=symmetric, check=check)
         else:
