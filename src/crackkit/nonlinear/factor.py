@@ -100,6 +100,8 @@ class PatternUnion:
         self._keys: np.ndarray | None = None     # sorted row * n + column of the union
         self._indptr = self._indices = None
         self._n = -1
+        #: the pattern of the last matrix embedded and its entries' places in the union
+        self._last: tuple | None = None
         self.stats = {"embedded": 0, "grown": 0, "reset": 0}
 
     @staticmethod
@@ -116,6 +118,16 @@ class PatternUnion:
     def embed(self, A: sp.csr_matrix) -> sp.csr_matrix:
         """``A`` (canonical CSR) in the union's pattern, the union grown (or reset) to hold it."""
         n = A.shape[0]
+        last = self._last
+        if (last is not None and self._n == n and last[0].shape == A.indptr.shape
+                and last[1].shape == A.indices.shape and np.array_equal(last[0], A.indptr)
+                and np.array_equal(last[1], A.indices)):
+            # the pattern of the last matrix (most Newton iterations): its places in the union are known
+            self.stats["embedded"] += 1
+            data = np.zeros(self._keys.size)
+            data[last[2]] = A.data
+            return sp.csr_matrix((data, self._indices, self._indptr), shape=A.shape)
+        self._last = None
         keys = self._entry_keys(A)
         if self._keys is None or self._n != n:
             self._take(keys, n)
@@ -138,6 +150,7 @@ class PatternUnion:
             self.stats["embedded"] += 1
         data = np.zeros(self._keys.size)
         data[pos] = A.data
+        self._last = (A.indptr.copy(), A.indices.copy(), pos)
         return sp.csr_matrix((data, self._indices, self._indptr), shape=A.shape)
 
 
