@@ -172,6 +172,21 @@ def test_the_pattern_union_keeps_the_analysis_and_the_solution(backend):
     kept.close()
 
 
+def test_the_pattern_union_embeds_a_repeated_pattern_at_the_places_of_the_last():
+    """Newton iterations with an unchanged pattern take the places found for the last matrix: every
+    embedding holds exactly the matrix's values (zeros elsewhere), also after the pattern changed."""
+    from crackkit.nonlinear.factor import PatternUnion
+
+    n = 30
+    union = PatternUnion(slack=1.0)
+    for k, pairs in enumerate([[(3, 20)], [(3, 20)], [(5, 12)], [(5, 12)], [(5, 12)], [(3, 20)]]):
+        A = _laplacian_with_couplings(n, pairs, seed=k)
+        A.data *= 1.0 + 0.1 * k                        # new values on the same pattern
+        E = union.embed(A)
+        np.testing.assert_array_equal(E.toarray(), A.toarray())
+    assert union.stats == {"embedded": 4, "grown": 1, "reset": 1}
+
+
 def test_options_validate_the_new_settings():
     with pytest.raises(Exception):
         NewtonOptions(freeze_after=0)
@@ -199,11 +214,14 @@ def _stepping(**kw):
     return NewtonOptions(**{"initial_increment": 0.25, "min_increment": 0.01, "max_increment": 0.25, **kw})
 
 
-def test_a_redo_retries_with_the_increment_it_gives_and_is_no_cut_back():
+@pytest.mark.parametrize("resume, after", [(True, [0.85, 1.0]), (False, [0.7, 0.8, 0.9, 1.0])])
+def test_a_redo_retries_with_the_increment_it_gives_and_is_no_cut_back(resume, after):
+    # once the event is located the run goes on with the increment tried before it (0.25), or,
+    # without resume_after_event, with the shortened one (0.1; easy_iterations=0: no regrowth)
     from crackkit.nonlinear import LoadStepper, Redo
 
     inc = _Increments(Spring())
-    st = LoadStepper(inc, _stepping(easy_iterations=0))
+    st = LoadStepper(inc, _stepping(easy_iterations=0, resume_after_event=resume))
     seen = []
 
     def accept(step):
@@ -214,7 +232,7 @@ def test_a_redo_retries_with_the_increment_it_gives_and_is_no_cut_back():
 
     out = st.run(np.zeros(2), None, 1.0, accept=accept)
     assert out.cutbacks == 0 and out.failures == ["redo"]
-    assert [round(s.lam1, 12) for s in out.steps] == [0.25, 0.5, 0.6, 0.7, 0.8, 0.9, 1.0]
+    assert [round(s.lam1, 12) for s in out.steps] == [0.25, 0.5, 0.6] + after
 
 
 def test_nodes_are_solved_first_and_the_schedule_goes_on_after_them():

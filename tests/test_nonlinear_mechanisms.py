@@ -76,6 +76,59 @@ def test_a_state_stalled_on_events_is_accepted_below_event_rtol():
     assert st.residuals[-1] <= 1e-3 * 4.0
 
 
+class SlowThroughSwitches:
+    """``2 u = f`` solved with the tangent 5 (residual x 0.6 per iteration), its events switching or not."""
+
+    def __init__(self, switching: bool):
+        self.ndofs, self.switching = 2, switching
+
+    def residual_and_tangent(self, u, state, *, tangent=True):
+        return np.array([0.0, 2.0 * u[1]]), sp.csr_matrix(np.diag([1.0, 5.0])), None
+
+    def events(self, trial):
+        return int(self.switching)
+
+
+@pytest.mark.parametrize("switching", [True, False])
+def test_the_budget_spent_while_events_switch_is_accepted_below_event_rtol(switching):
+    # 0.6**20 = 3.7e-5 of the force 4: below event_rtol, far above rtol, and never stalled (no cycling),
+    # so only the end of the budget with the events still switching accepts it
+    kw = dict(line_search="none", max_iter=20, tolerance="max", energy_test=False, event_rtol=1e-3,
+              event_after=8, cycle_window=3)
+    st = Newton(SlowThroughSwitches(switching), [0], [0.0], f_ext=[0.0, 4.0], **kw).solve(
+        np.zeros(2), None, 0.0, 1.0)
+    assert st.converged is switching and st.event_accepted is switching
+    assert st.residuals[-1] == pytest.approx(4.0 * 0.6**20, rel=1e-9)
+    if switching:
+        assert st.iterations == 20 and st.u[1] == pytest.approx(2.0 * (1 - 0.6**20), rel=1e-12)
+
+
+class Tethered:
+    """A spring of stiffness 3 from the prescribed DOF 0 to the free DOF 1, "inverted" (raises) when
+    stretched by more than 0.5: moving DOF 0 alone by 1 leaves the model's domain."""
+
+    ndofs = 2
+
+    def residual_and_tangent(self, u, state, *, tangent=True):
+        if abs(u[0] - u[1]) > 0.5:
+            raise FloatingPointError("inverted element")
+        k = 3.0
+        r = k * np.array([u[0] - u[1], u[1] - u[0]])
+        return r, sp.csr_matrix(k * np.array([[1.0, -1.0], [-1.0, 1.0]])), None
+
+
+def test_the_tangent_predictor_moves_the_free_dofs_with_the_prescribed_ones():
+    # the plain start moves DOF 0 alone and inverts the spring; the tangent step carries DOF 1 with it:
+    # the exact solution u = (1, 1) at once
+    kw = dict(line_search="none", energy_test=False)
+    plain = Newton(Tethered(), [0], [1.0], **kw).solve(np.zeros(2), None, 0.0, 1.0)
+    assert not plain.converged and plain.reason == "non-finite"
+    solver = Newton(Tethered(), [0], [1.0], predictor="tangent", **kw)
+    st = solver.solve(np.zeros(2), None, 0.0, 1.0)
+    assert st.converged and np.allclose(st.u, [1.0, 1.0], atol=1e-14)
+    assert st.residuals[0] <= 1e-14 and solver.stats["predictor_solves"] == 1
+
+
 class Uzawa:
     """A spring held at ``u = 1`` by a penalty ``k_p`` with a multiplier: ``r = k u + <lam + k_p (u - 1)>``."""
 

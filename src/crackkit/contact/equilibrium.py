@@ -101,7 +101,7 @@ class _AtTime:
 
 def newton_options(*, max_iter: int = 30, rtol: float = 1e-8, atol: float = 1e-14, backend: str = "auto",
                    line_search: bool = True, freeze_after: int | None = None, max_thaws: int = 2,
-                   max_augment: int = 12, augment_rtol: float = 1e-5, event_rtol: float | None = 1e-3,
+                   max_augment: int = 12, augment_rtol: float = 1e-3, event_rtol: float | None = 1e-3,
                    event_after: int = 8, scales: tuple[float, float] = (0.0, 0.0)) -> NewtonOptions:
     """The settings of :class:`crackkit.nonlinear.Newton` that make it the contact Newton of :func:`newton`.
 
@@ -125,7 +125,9 @@ event_rtol, event_after
         lengths ``1, 1/2, 1/4, 1/8`` when the iterations cycle (window of three),
         eight halvings of an update that inverted an element, the ``"iterate"``
         thaw rule, the event acceptance and the augmentation; no divergence
-        test; the factorisation unchecked (a singular one raises in the solve).
+        test; the factorisation unchecked (a singular one raises in the solve);
+        without a guess the ``"tangent"`` predictor (a tool moved by more than
+        its elements' size never inverts them at the first iteration).
     """
     floor_u, floor_p = scales
     floor_u, floor_p = 1e-12 * floor_u, 1e-12 * floor_p
@@ -141,7 +143,7 @@ event_rtol, event_after
 def newton(model: ContactModel, x0: np.ndarray, t: float, *, max_iter: int = 30, rtol: float = 1e-8,
            atol: float = 1e-14, backend: str = "auto", line_search: bool = True,
            guess: np.ndarray | None = None, freeze_after: int | None = None, max_thaws: int = 2,
-           max_augment: int = 12, augment_rtol: float = 1e-5, event_rtol: float | None = 1e-3,
+           max_augment: int = 12, augment_rtol: float = 1e-3, event_rtol: float | None = 1e-3,
            event_after: int = 8):
     """Equilibrium at time ``t`` from ``x0``: ``(ok, x, iterations, residual history, message)``.
 
@@ -179,8 +181,11 @@ def newton(model: ContactModel, x0: np.ndarray, t: float, *, max_iter: int = 30,
     the diagnostics that went wrong (:func:`crackkit.contact.diagnostics.diagnose`).
 
     Augmented Lagrangian pairs (:mod:`crackkit.contact.augmented`): once the
-    residual is below ``augment_rtol`` of its scale (a nearly converged state
-    at the present multipliers) and a pair still penetrates beyond its
+    residual is below ``augment_rtol`` of its scale (near equilibrium at the
+    present multipliers; the default 1e-3, the event tolerance, makes it an
+    inexact Uzawa update that saves the iterations from there to full
+    convergence, while the state accepted still meets the
+    residual and penetration tolerances) and a pair still penetrates beyond its
     tolerance, its multipliers are updated (Uzawa) and the iteration goes on,
     each update with a fresh budget of ``max_iter`` iterations, at most
     ``max_augment`` updates (then the state is accepted and its penetration

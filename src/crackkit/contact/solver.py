@@ -47,6 +47,7 @@ the records and the model are importable from here as before.
 """
 from __future__ import annotations
 
+import math
 import time
 from typing import Any, Callable
 
@@ -69,7 +70,8 @@ class ContactIncrements:
 
     One increment is :func:`increment` from the converged state of the energy
     book (``book.x`` at ``book.t``), first from the secant extrapolation of
-    the book's last two converged states (``predictor``; with
+    the book's last two converged states (``predictor``, when the increment
+    is at most :data:`MAX_SECANT_FACTOR` times the last; with
     ``multipliers``, the multipliers of augmented-Lagrangian pairs follow the
     same secant: :meth:`converged` keeps the last two).
 
@@ -105,9 +107,10 @@ class ContactIncrements:
         book = self.book
         model = book.model
         guess = None
-        if self.predictor and book.x_prev is not None and book.t > book.t_prev:
+        factor = (lam1 - book.t) / (book.t - book.t_prev) if book.x_prev is not None and book.t > book.t_prev \
+            else math.inf
+        if self.predictor and factor <= MAX_SECANT_FACTOR:
             # secant predictor: extrapolate the last increment (steady sliding converges at once)
-            factor = (lam1 - book.t) / (book.t - book.t_prev)
             guess = book.x + factor * (book.x - book.x_prev)
             if self.multipliers and self._lam_prev is not None:  # the multipliers follow the same secant
                 model.predict_multipliers(self._lam_prev, self._lam, factor)
@@ -119,6 +122,11 @@ class ContactIncrements:
     def converged(self) -> None:
         """Keep the multipliers of the state just booked (for the next prediction)."""
         self._lam_prev, self._lam = self._lam, self.book.model.multipliers()
+
+
+#: the secant predictor extrapolates at most this many times the last increment (one shortened by an
+#: event location predicts nothing about the full increment after it: start from the converged state)
+MAX_SECANT_FACTOR = 2.5
 
 
 def stepping_options(t_end: float, steps: int, dt_min: float | None = None) -> NewtonOptions:

@@ -62,6 +62,7 @@ import math
 from typing import Any
 
 import numpy as np
+import scipy.sparse as sp
 
 from ..errors import ParameterError, SolverError
 from ..linalg import Factorization
@@ -143,7 +144,7 @@ class Newton:
         #: ``factorizations`` = ``analyses`` (full: ordering, symbolic and numerical) + ``refactorizations``
         #: (numerical only, reusing the analysis of the same sparsity pattern)
         self.stats = {"assemblies": 0, "residuals": 0, "factorizations": 0, "analyses": 0,
-                      "refactorizations": 0}
+                      "refactorizations": 0, "predictor_solves": 0}
 
     # -- model calls ------------------------------------------------------------
     def _call(self, u: np.ndarray, state: Any, inc: Increment, tangent: bool | str) -> tuple:
@@ -175,6 +176,34 @@ class Newton:
         finally:
             for k, v in self._kept.stats.items():
                 self.stats[k] += v - before[k]
+
+    def _tangent_start(self, u0: np.ndarray, state0: Any, inc: "Increment", f: np.ndarray) -> np.ndarray | None:
+        """The tangent predictor: one linear step from ``u0`` with the prescribed increment as its load.
+
+        Solves ``K_ff du_f = -(r_f(u0) - f_f) - K_fp du_p`` with the tangent at
+        the converged ``u0`` (``du_p``: the increment of the prescribed values),
+        so the residual is never evaluated at ``u0`` with only the prescribed
+        DOFs moved (which inverts the elements next to a moved boundary when the
+        increment exceeds their size). None when ``u0`` cannot be evaluated or
+        the solve fails (the plain start is used).
+        """
+        du_p = self.prescribed(inc.lam1) - u0[self.fixed]
+        if not np.any(du_p):
+            return None
+        try:
+            r_int, K, trial = self._call(u0, state0, inc, True)
+            fac = self._factor(K, trial)
+            K = sp.csr_matrix(K)
+            rhs = -(r_int - f)[self.free] - K[self.free][:, self.fixed] @ du_p
+            du = fac.solve(rhs)
+        except (SolverError, FloatingPointError):
+            return None
+        if not np.all(np.isfinite(du)):
+            return None
+        u = u0.copy()
+        u[self.free] += du
+        self.stats["predictor_solves"] += 1
+        return u
 
     @property
     def _fac(self) -> Factorization | None:
@@ -255,6 +284,8 @@ class Newton:
         o = self.options
         u0 = np.asarray(u0, dtype=float)
         inc = Increment(float(lam0), float(lam1), u0)
+        f = lam1 * self.f_ext
+        tangent_start = None
         if u_start is not None:
             u = np.array(u_start, dtype=float, copy=True)
         else:
@@ -262,8 +293,11 @@ class Newton:
             if o.predictor == "secant" and self._previous is not None and self._previous[0] != 0.0:
                 dl, du_prev = self._previous
                 u = u + (inc.dlam / dl) * du_prev
+            elif o.predictor == "tangent" and self.fixed.size:
+                tangent_start = self._tangent_start(u0, state0, inc, f)
+                if tangent_start is not None:
+                    u = tangent_start
         u[self.fixed] = self.prescribed(lam1)
-        f = lam1 * self.f_ext
         free = self.free
         res = StepResult(False, u, None, inc.lam0, inc.lam1, u0=u0)
         fnorm = float(np.linalg.norm(f[free][self._first]))
@@ -333,8 +367,10 @@ class Newton:
             iterate_on = False
             if it > 0:
                 ok1 = o.primary_ok(rn1, F, r0_first)
+                # the budget spent while the events still switch: accept within their tolerance too
+                at_budget = it - start >= o.max_iter and self._events is not None and any(res.events[-3:])
                 if (not ok1 and o.event_rtol is not None and it - start >= o.event_after
-                        and rn1 <= o.event_rtol * F and o.cycles(res.residuals[h0:])):
+                        and rn1 <= o.event_rtol * F and (at_budget or o.cycles(res.residuals[h0:]))):
                     ok1 = res.event_accepted = True  # stalled on events within their tolerance: accept
                 ok_r = ok1 and o.secondary_ok(rn2, F2)
                 if (augmenting and res.augmentations < o.max_augment and it > start
@@ -351,7 +387,9 @@ class Newton:
                     res.energies.append(energy)
                     # relative to the first correction, or to the work scale |u . r_int| (tiny increments)
                     ok_e = energy <= o.etol * max(e_ref, abs(float(u @ r_int)), 1e-300)
-                if ok_r and ok_e and frozen_at is not None:
+                if ok_r and ok_e and frozen_at is not None and at_budget and res.event_accepted:
+                    res.frozen = True  # no budget left to release the held set: its equilibrium stands
+                elif ok_r and ok_e and frozen_at is not None:
                     # converged with the switches frozen: release them and check the state found
                     self._set_frozen(False)
                     frozen_at = None

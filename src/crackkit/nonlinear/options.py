@@ -7,7 +7,7 @@ from typing import Any
 import numpy as np
 
 from ..errors import ParameterError, SolverError
-from ..validate import choice, integer, number
+from ..validate import boolean, choice, integer, number
 
 __all__ = ["NewtonOptions", "StepResult", "RunResult", "NonlinearSolverError", "FAILURE_REASONS",
            "LINE_SEARCHES", "ROUNDOFF", "TOLERANCES", "THAW_RULES"]
@@ -104,10 +104,15 @@ class NewtonOptions:
         Factor applied after ``easy_iterations``-or-fewer iterations (>= 1).
     easy_iterations : int
         Iteration count below which an increment counts as easy.
-    predictor : {"none", "secant"}
+    predictor : {"none", "secant", "tangent"}
         Start of an increment: the last converged state with the new
-        prescribed values (``"none"``), or extrapolated along the previous
-        converged increment (``"secant"``).
+        prescribed values (``"none"``), extrapolated along the previous
+        converged increment (``"secant"``), or one linear step from the last
+        converged state with the increment of the prescribed values as its
+        load (``"tangent"``: the residual is never evaluated with only the
+        prescribed DOFs moved, which inverts the elements next to a moved
+        boundary when the increment exceeds their size; one more
+        factorisation per increment).
     jumps : tuple of float
         Jumps tried by :meth:`NewtonSolver.run` when the increment has been cut
         below ``min_increment``, in multiples of ``initial_increment`` (e.g.
@@ -142,6 +147,13 @@ class NewtonOptions:
     easy_streak : int
         Easy increments in a row (``easy_iterations`` or fewer iterations)
         before the increment grows by ``grow`` (default 1: after each).
+    resume_after_event : bool
+        Once an increment shortened by a :class:`~crackkit.nonlinear.Redo`
+        (event location) is accepted, go on with the increment tried before
+        the event (True) instead of regrowing from the shortened one by
+        ``grow`` (False, default: on the needle the full increments right
+        after contact events failed more often than they saved). A failure to
+        converge in between forgets it.
     end_snap : float, optional
         A target closer than this to the end of the run is replaced by the end
         (default ``0.25 * min_increment``).
@@ -193,9 +205,12 @@ class NewtonOptions:
     event_rtol : float, optional
         Acceptance of a state stalled on events: after ``event_after``
         iterations (since the last ``augment``), a state at which the
-        iterations cycle (see ``cycle_window``) and whose primary residual is
-        below ``event_rtol`` times the force scale passes the primary test
-        (``StepResult.event_accepted``). Default None: off.
+        iterations cycle (see ``cycle_window``), or the last of the budget
+        while the model's events still switched over the last three
+        evaluations (a residual still falling, slowly, through switches), and
+        whose primary residual is below ``event_rtol`` times the force scale
+        passes the primary test (``StepResult.event_accepted``). Default
+        None: off.
     event_after : int
         See ``event_rtol``.
     max_augment : int
@@ -240,6 +255,7 @@ class NewtonOptions:
     freeze_after: int | None = None
     max_thaws: int = 2
     easy_streak: int = 1
+    resume_after_event: bool = False
     end_snap: float | None = None
     end_tolerance: float | None = None
     tolerance: str = "sum"
@@ -278,7 +294,7 @@ class NewtonOptions:
         self.cutback = number("cutback", self.cutback, gt=0.0, lt=1.0)
         self.grow = number("grow", self.grow, ge=1.0)
         self.easy_iterations = integer("easy_iterations", self.easy_iterations, ge=0)
-        self.predictor = choice("predictor", self.predictor, ("none", "secant"))
+        self.predictor = choice("predictor", self.predictor, ("none", "secant", "tangent"))
         self.jumps = tuple(number("jumps", j, gt=0.0) for j in self.jumps)
         self.jump_iterations = integer("jump_iterations", self.jump_iterations, ge=1)
         if self.cycle_iterations is not None:
@@ -290,6 +306,7 @@ class NewtonOptions:
             self.freeze_after = integer("freeze_after", self.freeze_after, ge=1)
         self.max_thaws = integer("max_thaws", self.max_thaws, ge=0)
         self.easy_streak = integer("easy_streak", self.easy_streak, ge=1)
+        self.resume_after_event = boolean("resume_after_event", self.resume_after_event)
         if self.end_snap is not None:
             self.end_snap = number("end_snap", self.end_snap, ge=0.0)
         if self.end_tolerance is not None:
