@@ -85,7 +85,8 @@ The measured energy error, ``remesh_energy`` and dissipation slope are in
 ``docs/contact.md``, section "Contact-growth: measured".
 
 Files in ``out`` (:mod:`crackkit.analyses.contact_growth_output`): ``history.csv`` (one row per
-converged step, ``event = step``, and per insertion, ``event = insertion``; with ``K_I``, ``K_II``,
+converged step, ``event = step``, and per insertion, ``event = insertion``; ``wall_time``, the seconds
+since the run started, times each insertion; with ``K_I``, ``K_II``,
 ``T`` of the last insertion's fit and the problem's ``contact_columns``), ``summary.json``,
 ``path.csv``, ``path.png``, ``energy.png``, when the problem defines a force measure
 ``force_penetration.png``, with a ``deflection`` column ``deflection_penetration.png``, and
@@ -324,7 +325,7 @@ def grow_contact(problem: Any, *, out: str | Path | None = None, progress: Calla
              **{f"theta_{n}_deg": math.degrees(last_theta.get(n, math.nan)) for n in names},
              **tip_columns(result.kinks),
              "iterations": its, "cutbacks": counters["cutbacks"], "insertions": counters["insertions"],
-             "dofs": m.mb.ndofs}
+             "dofs": m.mb.ndofs, "wall_time": time.perf_counter() - t_start}
         for pname, f in stepper.forces.items():
             for key in ("normal", "tangential", "active", "slipping"):
                 r[f"{pname}:{key}"] = f[key]
