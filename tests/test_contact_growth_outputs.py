@@ -79,6 +79,13 @@ def test_problem_columns_are_in_every_row(tilted_run):
     assert res.history[-1]["deflection"] > 0
 
 
+def test_wall_time_runs_forward_within_the_run(tilted_run):
+    pb, res, out = tilted_run
+    times = [r["wall_time"] for r in res.history]
+    assert times[0] >= 0.0 and all(b >= a for a, b in zip(times, times[1:]))
+    assert times[-1] <= res.wall_time
+
+
 def test_vtu_series_one_file_per_row_with_the_boundary_conditions(tilted_run):
     pb, res, out = tilted_run
     names = _series(out)
