@@ -214,14 +214,11 @@ def _stepping(**kw):
     return NewtonOptions(**{"initial_increment": 0.25, "min_increment": 0.01, "max_increment": 0.25, **kw})
 
 
-@pytest.mark.parametrize("resume, after", [(True, [0.85, 1.0]), (False, [0.7, 0.8, 0.9, 1.0])])
-def test_a_redo_retries_with_the_increment_it_gives_and_is_no_cut_back(resume, after):
-    # once the event is located the run goes on with the increment tried before it (0.25), or,
-    # without resume_after_event, with the shortened one (0.1; easy_iterations=0: no regrowth)
+def test_a_redo_retries_with_the_increment_it_gives_and_is_no_cut_back():
     from crackkit.nonlinear import LoadStepper, Redo
 
     inc = _Increments(Spring())
-    st = LoadStepper(inc, _stepping(easy_iterations=0, resume_after_event=resume))
+    st = LoadStepper(inc, _stepping(easy_iterations=0))
     seen = []
 
     def accept(step):
@@ -232,7 +229,7 @@ def test_a_redo_retries_with_the_increment_it_gives_and_is_no_cut_back(resume, a
 
     out = st.run(np.zeros(2), None, 1.0, accept=accept)
     assert out.cutbacks == 0 and out.failures == ["redo"]
-    assert [round(s.lam1, 12) for s in out.steps] == [0.25, 0.5, 0.6] + after
+    assert [round(s.lam1, 12) for s in out.steps] == [0.25, 0.5, 0.6, 0.7, 0.8, 0.9, 1.0]
 
 
 def test_nodes_are_solved_first_and_the_schedule_goes_on_after_them():

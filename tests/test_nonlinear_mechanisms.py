@@ -103,32 +103,6 @@ def test_the_budget_spent_while_events_switch_is_accepted_below_event_rtol(switc
         assert st.iterations == 20 and st.u[1] == pytest.approx(2.0 * (1 - 0.6**20), rel=1e-12)
 
 
-class Tethered:
-    """A spring of stiffness 3 from the prescribed DOF 0 to the free DOF 1, "inverted" (raises) when
-    stretched by more than 0.5: moving DOF 0 alone by 1 leaves the model's domain."""
-
-    ndofs = 2
-
-    def residual_and_tangent(self, u, state, *, tangent=True):
-        if abs(u[0] - u[1]) > 0.5:
-            raise FloatingPointError("inverted element")
-        k = 3.0
-        r = k * np.array([u[0] - u[1], u[1] - u[0]])
-        return r, sp.csr_matrix(k * np.array([[1.0, -1.0], [-1.0, 1.0]])), None
-
-
-def test_the_tangent_predictor_moves_the_free_dofs_with_the_prescribed_ones():
-    # the plain start moves DOF 0 alone and inverts the spring; the tangent step carries DOF 1 with it:
-    # the exact solution u = (1, 1) at once
-    kw = dict(line_search="none", energy_test=False)
-    plain = Newton(Tethered(), [0], [1.0], **kw).solve(np.zeros(2), None, 0.0, 1.0)
-    assert not plain.converged and plain.reason == "non-finite"
-    solver = Newton(Tethered(), [0], [1.0], predictor="tangent", **kw)
-    st = solver.solve(np.zeros(2), None, 0.0, 1.0)
-    assert st.converged and np.allclose(st.u, [1.0, 1.0], atol=1e-14)
-    assert st.residuals[0] <= 1e-14 and solver.stats["predictor_solves"] == 1
-
-
 class Uzawa:
     """A spring held at ``u = 1`` by a penalty ``k_p`` with a multiplier: ``r = k u + <lam + k_p (u - 1)>``."""
 

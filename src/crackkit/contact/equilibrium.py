@@ -125,9 +125,7 @@ event_rtol, event_after
         lengths ``1, 1/2, 1/4, 1/8`` when the iterations cycle (window of three),
         eight halvings of an update that inverted an element, the ``"iterate"``
         thaw rule, the event acceptance and the augmentation; no divergence
-        test; the factorisation unchecked (a singular one raises in the solve);
-        without a guess the ``"tangent"`` predictor (a tool moved by more than
-        its elements' size never inverts them at the first iteration).
+        test; the factorisation unchecked (a singular one raises in the solve).
     """
     floor_u, floor_p = scales
     floor_u, floor_p = 1e-12 * floor_u, 1e-12 * floor_p

@@ -43,7 +43,7 @@ import numpy as np
 import scipy.sparse as sp
 
 from ..errors import ParameterError, SolverError
-from .storage import SymmetricFromUpper, as_csr, check_upper
+from .storage import SymmetricFromUpper, as_csr, check_upper, same_pattern
 
 __all__ = ["Factorization", "PROBE_KAPPA", "PROBE_RESIDUAL"]
 
@@ -219,11 +219,7 @@ class Factorization:
         self.info.update(n=self.n, nnz=int(A.nnz))
 
     def _same_pattern(self, A: sp.csr_matrix) -> bool:
-        if self._pattern is None or A.shape != self.shape:
-            return False
-        indptr, indices = self._pattern
-        return (A.indices.shape == indices.shape and np.array_equal(A.indptr, indptr)
-                and np.array_equal(A.indices, indices))
+        return A.shape == self.shape and same_pattern(A, self._pattern)
 
     def _probe(self, A: sp.csr_matrix) -> None:
         """Two probe solves; raise :class:`SolverError` if ``A`` looks singular.

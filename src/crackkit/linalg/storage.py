@@ -22,7 +22,7 @@ import scipy.sparse as sp
 
 from ..errors import ParameterError, SolverError
 
-__all__ = ["as_csr", "upper_with_diagonal", "upper_gather", "check_upper", "full_from_upper",
+__all__ = ["as_csr", "same_pattern", "upper_with_diagonal", "upper_gather", "check_upper", "full_from_upper",
            "SymmetricFromUpper"]
 
 
@@ -70,6 +70,20 @@ def as_csr(A: Any) -> sp.csr_matrix:
         raise SolverError(f"the matrix is singular: {empty.size} empty row(s), "
                           f"first at index {empty[0]} (an unconstrained or unused DOF?)")
     return A
+
+
+def same_pattern(A: sp.csr_matrix, ref: tuple | None) -> bool:
+    """Whether canonical CSR ``A`` has the pattern ``ref = (indptr, indices, ...)`` (False for ``None``).
+
+    Further entries of ``ref`` (what a caller keeps with the pattern) are ignored.
+    """
+    if ref is None:
+        return False
+    indptr, indices = ref[0], ref[1]
+    if A.indptr is indptr and A.indices is indices:
+        return True
+    return (A.indptr.shape == indptr.shape and A.indices.shape == indices.shape
+            and np.array_equal(A.indptr, indptr) and np.array_equal(A.indices, indices))
 
 
 def upper_with_diagonal(A: sp.csr_matrix) -> sp.csr_matrix:

@@ -19,7 +19,7 @@ import scipy.sparse as sp
 
 from ..errors import ParameterError
 from ..linalg import Factorization, factorize
-from ..linalg.storage import as_csr
+from ..linalg.storage import as_csr, same_pattern
 
 __all__ = ["Reducer", "PatternUnion", "KeptFactorization"]
 
@@ -43,15 +43,6 @@ class Reducer:
         self._indptr = self._indices = self._select = None
         self._pattern_ref: tuple | None = None
 
-    def _same_pattern(self, K: sp.csr_matrix) -> bool:
-        if self._pattern_ref is None:
-            return False
-        indptr, indices = self._pattern_ref
-        if K.indptr is indptr and K.indices is indices:
-            return True
-        return (K.indptr.shape == indptr.shape and K.indices.shape == indices.shape
-                and np.array_equal(K.indptr, indptr) and np.array_equal(K.indices, indices))
-
     def reduce(self, K: Any) -> sp.csr_matrix:
         """The free-DOF block ``K[free][:, free]`` (one gather of the data once the pattern is known)."""
         K = K.tocsr() if not sp.isspmatrix_csr(K) else K
@@ -59,7 +50,7 @@ class Reducer:
             raise ParameterError("K", K.shape, f"a square matrix of size {self.n}")
         if not K.has_sorted_indices:
             K = K.sorted_indices()
-        if not self._same_pattern(K):
+        if not same_pattern(K, self._pattern_ref):
             rows = np.repeat(np.arange(self.n), np.diff(K.indptr))
             rm = self.map[rows]
             cm = self.map[K.indices]
@@ -117,22 +108,28 @@ class PatternUnion:
 
     def embed(self, A: sp.csr_matrix) -> sp.csr_matrix:
         """``A`` (canonical CSR) in the union's pattern, the union grown (or reset) to hold it."""
-        n = A.shape[0]
-        last = self._last
-        if (last is not None and self._n == n and last[0].shape == A.indptr.shape
-                and last[1].shape == A.indices.shape and np.array_equal(last[0], A.indptr)
-                and np.array_equal(last[1], A.indices)):
+        if self._n == A.shape[0] and same_pattern(A, self._last):
             # the pattern of the last matrix (most Newton iterations): its places in the union are known
+            pos = self._last[2]
             self.stats["embedded"] += 1
-            data = np.zeros(self._keys.size)
-            data[last[2]] = A.data
-            return sp.csr_matrix((data, self._indices, self._indptr), shape=A.shape)
+        else:
+            pos = self._places(A)
+            if pos is None:
+                return A
+            self._last = (A.indptr.copy(), A.indices.copy(), pos)
+        data = np.zeros(self._keys.size)
+        data[pos] = A.data
+        return sp.csr_matrix((data, self._indices, self._indptr), shape=A.shape)
+
+    def _places(self, A: sp.csr_matrix) -> np.ndarray | None:
+        """The places of ``A``'s entries in the union, grown to hold them; None when it was reset to ``A``."""
+        n = A.shape[0]
         self._last = None
         keys = self._entry_keys(A)
         if self._keys is None or self._n != n:
             self._take(keys, n)
             self.stats["reset"] += 1
-            return A
+            return None
         pos = np.searchsorted(self._keys, keys)
         inside = pos < self._keys.size
         inside[inside] = self._keys[pos[inside]] == keys[inside]
@@ -141,17 +138,13 @@ class PatternUnion:
         if union.size > (1.0 + self.slack) * keys.size:
             self._take(keys, n)
             self.stats["reset"] += 1
-            return A
+            return None
         if union is not self._keys:
             self._take(union, n)
             self.stats["grown"] += 1
-            pos = np.searchsorted(self._keys, keys)
-        else:
-            self.stats["embedded"] += 1
-        data = np.zeros(self._keys.size)
-        data[pos] = A.data
-        self._last = (A.indptr.copy(), A.indices.copy(), pos)
-        return sp.csr_matrix((data, self._indices, self._indptr), shape=A.shape)
+            return np.searchsorted(self._keys, keys)
+        self.stats["embedded"] += 1
+        return pos
 
 
 class KeptFactorization:

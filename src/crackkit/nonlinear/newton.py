@@ -62,7 +62,6 @@ import math
 from typing import Any
 
 import numpy as np
-import scipy.sparse as sp
 
 from ..errors import ParameterError, SolverError
 from ..linalg import Factorization
@@ -144,7 +143,7 @@ class Newton:
         #: ``factorizations`` = ``analyses`` (full: ordering, symbolic and numerical) + ``refactorizations``
         #: (numerical only, reusing the analysis of the same sparsity pattern)
         self.stats = {"assemblies": 0, "residuals": 0, "factorizations": 0, "analyses": 0,
-                      "refactorizations": 0, "predictor_solves": 0}
+                      "refactorizations": 0}
 
     # -- model calls ------------------------------------------------------------
     def _call(self, u: np.ndarray, state: Any, inc: Increment, tangent: bool | str) -> tuple:
@@ -176,34 +175,6 @@ class Newton:
         finally:
             for k, v in self._kept.stats.items():
                 self.stats[k] += v - before[k]
-
-    def _tangent_start(self, u0: np.ndarray, state0: Any, inc: "Increment", f: np.ndarray) -> np.ndarray | None:
-        """The tangent predictor: one linear step from ``u0`` with the prescribed increment as its load.
-
-        Solves ``K_ff du_f = -(r_f(u0) - f_f) - K_fp du_p`` with the tangent at
-        the converged ``u0`` (``du_p``: the increment of the prescribed values),
-        so the residual is never evaluated at ``u0`` with only the prescribed
-        DOFs moved (which inverts the elements next to a moved boundary when the
-        increment exceeds their size). None when ``u0`` cannot be evaluated or
-        the solve fails (the plain start is used).
-        """
-        du_p = self.prescribed(inc.lam1) - u0[self.fixed]
-        if not np.any(du_p):
-            return None
-        try:
-            r_int, K, trial = self._call(u0, state0, inc, True)
-            fac = self._factor(K, trial)
-            K = sp.csr_matrix(K)
-            rhs = -(r_int - f)[self.free] - K[self.free][:, self.fixed] @ du_p
-            du = fac.solve(rhs)
-        except (SolverError, FloatingPointError):
-            return None
-        if not np.all(np.isfinite(du)):
-            return None
-        u = u0.copy()
-        u[self.free] += du
-        self.stats["predictor_solves"] += 1
-        return u
 
     @property
     def _fac(self) -> Factorization | None:
@@ -284,8 +255,6 @@ class Newton:
         o = self.options
         u0 = np.asarray(u0, dtype=float)
         inc = Increment(float(lam0), float(lam1), u0)
-        f = lam1 * self.f_ext
-        tangent_start = None
         if u_start is not None:
             u = np.array(u_start, dtype=float, copy=True)
         else:
@@ -293,11 +262,8 @@ class Newton:
             if o.predictor == "secant" and self._previous is not None and self._previous[0] != 0.0:
                 dl, du_prev = self._previous
                 u = u + (inc.dlam / dl) * du_prev
-            elif o.predictor == "tangent" and self.fixed.size:
-                tangent_start = self._tangent_start(u0, state0, inc, f)
-                if tangent_start is not None:
-                    u = tangent_start
         u[self.fixed] = self.prescribed(lam1)
+        f = lam1 * self.f_ext
         free = self.free
         res = StepResult(False, u, None, inc.lam0, inc.lam1, u0=u0)
         fnorm = float(np.linalg.norm(f[free][self._first]))

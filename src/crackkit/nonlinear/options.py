@@ -7,7 +7,7 @@ from typing import Any
 import numpy as np
 
 from ..errors import ParameterError, SolverError
-from ..validate import boolean, choice, integer, number
+from ..validate import choice, integer, number
 
 __all__ = ["NewtonOptions", "StepResult", "RunResult", "NonlinearSolverError", "FAILURE_REASONS",
            "LINE_SEARCHES", "ROUNDOFF", "TOLERANCES", "THAW_RULES"]
@@ -104,15 +104,10 @@ class NewtonOptions:
         Factor applied after ``easy_iterations``-or-fewer iterations (>= 1).
     easy_iterations : int
         Iteration count below which an increment counts as easy.
-    predictor : {"none", "secant", "tangent"}
+    predictor : {"none", "secant"}
         Start of an increment: the last converged state with the new
-        prescribed values (``"none"``), extrapolated along the previous
-        converged increment (``"secant"``), or one linear step from the last
-        converged state with the increment of the prescribed values as its
-        load (``"tangent"``: the residual is never evaluated with only the
-        prescribed DOFs moved, which inverts the elements next to a moved
-        boundary when the increment exceeds their size; one more
-        factorisation per increment).
+        prescribed values (``"none"``), or extrapolated along the previous
+        converged increment (``"secant"``).
     jumps : tuple of float
         Jumps tried by :meth:`NewtonSolver.run` when the increment has been cut
         below ``min_increment``, in multiples of ``initial_increment`` (e.g.
@@ -147,13 +142,6 @@ class NewtonOptions:
     easy_streak : int
         Easy increments in a row (``easy_iterations`` or fewer iterations)
         before the increment grows by ``grow`` (default 1: after each).
-    resume_after_event : bool
-        Once an increment shortened by a :class:`~crackkit.nonlinear.Redo`
-        (event location) is accepted, go on with the increment tried before
-        the event (True) instead of regrowing from the shortened one by
-        ``grow`` (False, default: on the needle the full increments right
-        after contact events failed more often than they saved). A failure to
-        converge in between forgets it.
     end_snap : float, optional
         A target closer than this to the end of the run is replaced by the end
         (default ``0.25 * min_increment``).
@@ -255,7 +243,6 @@ class NewtonOptions:
     freeze_after: int | None = None
     max_thaws: int = 2
     easy_streak: int = 1
-    resume_after_event: bool = False
     end_snap: float | None = None
     end_tolerance: float | None = None
     tolerance: str = "sum"
@@ -294,7 +281,7 @@ class NewtonOptions:
         self.cutback = number("cutback", self.cutback, gt=0.0, lt=1.0)
         self.grow = number("grow", self.grow, ge=1.0)
         self.easy_iterations = integer("easy_iterations", self.easy_iterations, ge=0)
-        self.predictor = choice("predictor", self.predictor, ("none", "secant", "tangent"))
+        self.predictor = choice("predictor", self.predictor, ("none", "secant"))
         self.jumps = tuple(number("jumps", j, gt=0.0) for j in self.jumps)
         self.jump_iterations = integer("jump_iterations", self.jump_iterations, ge=1)
         if self.cycle_iterations is not None:
@@ -306,7 +293,6 @@ class NewtonOptions:
             self.freeze_after = integer("freeze_after", self.freeze_after, ge=1)
         self.max_thaws = integer("max_thaws", self.max_thaws, ge=0)
         self.easy_streak = integer("easy_streak", self.easy_streak, ge=1)
-        self.resume_after_event = boolean("resume_after_event", self.resume_after_event)
         if self.end_snap is not None:
             self.end_snap = number("end_snap", self.end_snap, ge=0.0)
         if self.end_tolerance is not None:

@@ -113,7 +113,6 @@ class LoadStepper:
         self.easy = 0
         self.result: RunResult | None = None
         self._restart: tuple | None = None
-        self._resume = 0.0  # the increment tried before an event location (Redo), 0: none
 
     def restart(self, u: Any, state: Any, lam: float, model: Any = None) -> None:
         """Go on from another converged state (called by ``on_converged``: remeshing, insertion).
@@ -207,7 +206,6 @@ class LoadStepper:
         first = lam + direction * min(d, abs(lam_end - lam))  # the end of the first increment
         inner = [float(v) for v in nodes]
         self._restart = None
-        self._resume = 0.0
         taken = 0  # accepted increments that are not nodes
         self.easy = 0
         remember = getattr(self.increments, "remember", None)
@@ -259,10 +257,6 @@ class LoadStepper:
                 if self.easy >= o.easy_streak and d < o.max_increment:
                     self.increment = min(o.max_increment, d * o.grow)
                     self.easy = 0
-                if self._resume > 0.0:  # the event located: on with the increment tried before it
-                    if o.resume_after_event:
-                        self.increment = max(self.increment, min(o.max_increment, self._resume))
-                    self._resume = 0.0
                 if stop is not None and stop(step):
                     out.stopped = True
                     return out
@@ -271,12 +265,9 @@ class LoadStepper:
             self._restore(snap)
             if isinstance(verdict, Redo):  # event location: retry with the increment asked for
                 out.failures.append("redo")
-                self._resume = max(self._resume, abs(target - lam))
                 self.increment = float(verdict.increment)
                 continue
             out.cutbacks += 1
-            if not step.converged:
-                self._resume = 0.0  # even the shortened increment failed: regrow from the cut-back one
             if step.converged:  # rejected by accept(): retry with a smaller increment
                 factor = float(verdict) if verdict not in (False, None) else o.cutback
                 if not 0.0 < factor < 1.0:
